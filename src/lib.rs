@@ -1,0 +1,27 @@
+//! # dicycle
+//!
+//! A simulator and design tool for two-wheeled self-balancing transporters, after the
+//! MTE 351 "Human Transporter" report (the *seed*). The rooms, in dependency order:
+//!
+//! - [`units`]: quantities typed by people (`5deg`, `20 km/h`) into SI;
+//! - [`vehicle`]: physical parameters, validation, the seed's constants A, B, C;
+//! - [`input`]: the thrust force F(t) (step, ramp, pulse, table);
+//! - [`model`]: right-hand sides (seed eq. A–B and 9–10), state space, exact solution, trim;
+//! - [`ode`]: the integrator (DP5(4), DOP853, dense output, events) — knows no Segways;
+//! - [`sim`]: a scenario's model + input + stop rules → a [`sim::Run`];
+//! - [`scenario`]: the TOML schema, `--set` overrides, validation;
+//! - [`output`]: JSON, CSV and tables of runs.
+//!
+//! The `dicycle` binary is a thin clap layer over these.
+
+pub mod input;
+pub mod model;
+pub mod ode;
+pub mod output;
+pub mod scenario;
+pub mod sim;
+pub mod units;
+pub mod vehicle;
+
+/// The crate version, written into every JSON output.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,0 +1,204 @@
+//! The `dicycle` command line: a thin clap layer over the library.
+//! Exit status: 0 success, 2 bad input, 1 a failure while running.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use dicycle::output;
+use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "dicycle",
+    version,
+    about = "Simulator and design tool for two-wheeled self-balancing transporters"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Table,
+    Json,
+    Csv,
+}
+
+#[derive(clap::Args)]
+struct ScenarioArgs {
+    /// Scenario file (TOML); flags and --set apply on top of it.
+    #[arg(long, value_name = "FILE.toml")]
+    scenario: Option<PathBuf>,
+    /// Override any scenario key, e.g. --set vehicle.user_mass=80 (repeatable, applied in order).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// User lean beta relative to the transporter, radians or with a unit (5deg) [default: 5deg].
+    #[arg(long, allow_hyphen_values = true)]
+    beta: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one scenario until the rider falls, x_max is reached or t_end.
+    Simulate {
+        #[command(flatten)]
+        common: ScenarioArgs,
+        /// linear | nonlinear [default: nonlinear].
+        #[arg(long)]
+        model: Option<String>,
+        /// Step force at t = 0, newtons (or with a unit: 0.3kN).
+        #[arg(long, allow_hyphen_values = true)]
+        force: Option<String>,
+        /// Initial tilt theta0 of the transporter, radians or 15deg [default: 0].
+        #[arg(long, allow_hyphen_values = true)]
+        theta0: Option<String>,
+        /// theta | handlebar [default: theta].
+        #[arg(long)]
+        stop: Option<String>,
+        /// End time, seconds [default: 30].
+        #[arg(long = "t-end", allow_hyphen_values = true)]
+        t_end: Option<String>,
+        /// Relative tolerance [default: 1e-9].
+        #[arg(long, allow_hyphen_values = true)]
+        rtol: Option<String>,
+        /// Absolute tolerance [default: 1e-12].
+        #[arg(long, allow_hyphen_values = true)]
+        atol: Option<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+        /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// The linear model's state-space form, eigenvalues and trim.
+    Linearize {
+        #[command(flatten)]
+        common: ScenarioArgs,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+    },
+}
+
+/// Bad input (exit 2) or a failure while running (exit 1).
+enum Failure {
+    Input(String),
+    Run(String),
+}
+
+impl From<ScenarioError> for Failure {
+    fn from(e: ScenarioError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
+fn resolve(common: &ScenarioArgs, flags: &[(&str, &Option<String>)]) -> Result<Scenario, Failure> {
+    let mut sets: Vec<(String, String)> = flags
+        .iter()
+        .chain(std::iter::once(&("input.beta", &common.beta)))
+        .filter_map(|(k, v)| v.as_ref().map(|v| (k.to_string(), v.clone())))
+        .collect();
+    for s in &common.sets {
+        sets.push(split_assignment(s)?);
+    }
+    Ok(Scenario::resolve(common.scenario.as_deref(), &sets)?)
+}
+
+fn prepare_dir(dir: &Path) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {}: exists and is not a directory",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Failure::Input(format!(
+            "--out {}: cannot create directory: {e}",
+            dir.display()
+        ))
+    })
+}
+
+fn write(path: &Path, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text)
+        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", path.display())))
+}
+
+fn main_inner(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Simulate {
+            common,
+            model,
+            force,
+            theta0,
+            stop,
+            t_end,
+            rtol,
+            atol,
+            format,
+            out,
+        } => {
+            let flags = [
+                ("model", &model),
+                ("input.force", &force),
+                ("initial.theta", &theta0),
+                ("stop.rule", &stop),
+                ("stop.t_end", &t_end),
+                ("solver.rtol", &rtol),
+                ("solver.atol", &atol),
+            ];
+            let scenario = resolve(&common, &flags)?;
+            if let Some(dir) = &out {
+                prepare_dir(dir)?;
+            }
+            let setup = scenario.setup();
+            let fail =
+                |e: dicycle::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
+            let (run, samples) = match &out {
+                Some(_) => {
+                    let (r, s) = setup.run_sampled(scenario.output.dt).map_err(fail)?;
+                    (r, Some(s))
+                }
+                None => (setup.run().map_err(fail)?, None),
+            };
+            let json = output::run_json(&scenario, &run);
+            if let (Some(dir), Some(samples)) = (&out, samples) {
+                write(
+                    &dir.join("trajectory.csv"),
+                    &output::trajectory_csv(&samples),
+                )?;
+                let toml = toml::to_string(&scenario).map_err(|e| Failure::Run(e.to_string()))?;
+                write(&dir.join("scenario.toml"), &toml)?;
+                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+            }
+            match format {
+                Format::Json => println!("{json:#}"),
+                Format::Csv => print!("{}", output::run_csv(&scenario, &run)),
+                Format::Table => print!("{}", output::run_table(&scenario, &run)),
+            }
+        }
+        Command::Linearize { common, format } => {
+            let scenario = resolve(&common, &[])?;
+            match format {
+                Format::Json => println!("{:#}", output::linearize_json(&scenario)),
+                Format::Table | Format::Csv => print!("{}", output::linearize_table(&scenario)),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match main_inner(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}

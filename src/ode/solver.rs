@@ -1,0 +1,371 @@
+//! One adaptive explicit Runge–Kutta stepper, generic over the tableau.
+//!
+//! Protocol (after scipy's `OdeSolver`): `new` → repeated `step` → `dense` for the last
+//! step. All state is fixed-size; nothing here touches the heap.
+
+// Index loops mirror the tableau formulas (a[s][j]·k[j]).
+#![allow(clippy::needless_range_loop)]
+
+use super::tableau::Pair;
+use super::{Options, SolveError, State, Stats, System};
+use std::marker::PhantomData;
+
+pub struct Solver<Sys, R, const N: usize, const S: usize, const D: usize> {
+    sys: Sys,
+    pair: PhantomData<R>,
+    opts: Options,
+    t: f64,
+    y: State<N>,
+    f: State<N>,
+    t_old: f64,
+    y_old: State<N>,
+    h_done: f64,
+    k: [State<N>; S],
+    extras_ready: bool,
+    /// Proposed size of the next step.
+    h: f64,
+    /// log2 of the last accepted error, for the PI controller.
+    log_err_old: f64,
+    last_rejected: bool,
+    stats: Stats,
+}
+
+impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usize>
+    Solver<Sys, R, N, S, D>
+{
+    /// Starts at `(t0, y0)`; evaluates `f(t0, y0)` and picks the first step (Hairer's
+    /// `hinit`) unless the options fix it.
+    pub fn new(
+        sys: Sys,
+        _pair: R,
+        opts: Options,
+        t0: f64,
+        y0: State<N>,
+    ) -> Result<Self, SolveError> {
+        opts.check()?;
+        if !y0.iter().all(|v| v.is_finite()) || !t0.is_finite() {
+            return Err(SolveError::NonFinite { t: t0 });
+        }
+        let mut s = Solver {
+            sys,
+            pair: PhantomData,
+            opts,
+            t: t0,
+            y: y0,
+            f: State::zeros(),
+            t_old: t0,
+            y_old: y0,
+            h_done: 0.0,
+            k: [State::zeros(); S],
+            extras_ready: false,
+            h: 0.0,
+            log_err_old: LOG2_ERR_START,
+            last_rejected: false,
+            stats: Stats::default(),
+        };
+        s.f = s.eval(t0, &y0);
+        if !s.f.iter().all(|v| v.is_finite()) {
+            return Err(SolveError::NonFinite { t: t0 });
+        }
+        s.h = match (s.opts.fixed_step, s.opts.h_init) {
+            (Some(h), _) | (None, Some(h)) => h,
+            (None, None) => s.initial_step(),
+        };
+        Ok(s)
+    }
+
+    fn eval(&mut self, t: f64, y: &State<N>) -> State<N> {
+        let mut dy = State::zeros();
+        self.sys.rhs(t, y, &mut dy);
+        self.stats.rhs_evals += 1;
+        dy
+    }
+
+    fn scale(&self, a: &State<N>, b: &State<N>) -> State<N> {
+        a.zip_map(b, |u, v| {
+            self.opts.atol + self.opts.rtol * u.abs().max(v.abs())
+        })
+    }
+
+    fn rms(v: &State<N>, sk: &State<N>) -> f64 {
+        (v.component_div(sk).norm_squared() / N as f64).sqrt()
+    }
+
+    // Hairer & Wanner, Solving ODEs I, Sec. II.4.
+    fn initial_step(&mut self) -> f64 {
+        let (t0, y0, f0) = (self.t, self.y, self.f);
+        let sk = self.scale(&y0, &y0);
+        let d0 = Self::rms(&y0, &sk);
+        let d1 = Self::rms(&f0, &sk);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        let y1 = y0 + f0 * h0;
+        let f1 = self.eval(t0 + h0, &y1);
+        let d2 = Self::rms(&(f1 - f0), &sk) / h0;
+        let dm = d1.max(d2);
+        let h1 = if dm <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / dm).powf(1.0 / f64::from(R::TABLEAU.order))
+        };
+        (100.0 * h0).min(h1).min(self.opts.h_max)
+    }
+
+    /// Resumes at the current time after a discontinuity of the right-hand side: the
+    /// state is kept, `f` is re-evaluated, the step-size history is forgotten.
+    pub fn restart(&mut self) -> Result<(), SolveError> {
+        self.f = self.eval(self.t, &self.y.clone());
+        if !self.f.iter().all(|v| v.is_finite()) {
+            return Err(SolveError::NonFinite { t: self.t });
+        }
+        self.log_err_old = LOG2_ERR_START;
+        self.last_rejected = false;
+        Ok(())
+    }
+
+    /// Takes one accepted step that ends at or before `t_bound` (landing on it exactly
+    /// when it is within reach).
+    pub fn step(&mut self, t_bound: f64) -> Result<(), SolveError> {
+        let tab = &R::TABLEAU;
+        let ns = tab.n_step;
+        loop {
+            let remaining = t_bound - self.t;
+            let mut h = self.h.min(self.opts.h_max);
+            // Land on the bound rather than leave a sliver behind it.
+            let landing = h >= remaining * (1.0 - 1e-12)
+                || remaining - h < 1e-12 * remaining.max(self.t.abs());
+            if landing {
+                h = remaining;
+            }
+            let h_min = 16.0 * f64::EPSILON * self.t.abs().max(1.0);
+            if h < h_min && !landing {
+                return Err(SolveError::StepSizeUnderflow { t: self.t, h });
+            }
+            if self.stats.steps + self.stats.rejected >= self.opts.max_steps {
+                return Err(SolveError::TooManySteps {
+                    t: self.t,
+                    max: self.opts.max_steps,
+                });
+            }
+            self.k[0] = self.f;
+            for s in 1..ns {
+                let mut ys = self.y;
+                for j in 0..s {
+                    let a = tab.a[s][j];
+                    if a != 0.0 {
+                        ys.axpy(h * a, &self.k[j], 1.0);
+                    }
+                }
+                self.k[s] = self.eval(self.t + tab.c[s] * h, &ys);
+            }
+            let mut y_new = self.y;
+            for j in 0..ns {
+                let b = tab.b[j];
+                if b != 0.0 {
+                    y_new.axpy(h * b, &self.k[j], 1.0);
+                }
+            }
+            let t_new = if landing { t_bound } else { self.t + h };
+            self.k[ns] = self.eval(t_new, &y_new);
+
+            let finite = y_new.iter().chain(self.k[ns].iter()).all(|v| v.is_finite());
+            let err_sq = if !finite {
+                f64::INFINITY
+            } else if self.opts.fixed_step.is_some() {
+                0.0
+            } else {
+                self.error_norm_sq(h, &y_new)
+            };
+            if err_sq <= 1.0 {
+                self.accept(h, t_new, y_new, err_sq);
+                return Ok(());
+            }
+            self.stats.rejected += 1;
+            if !finite && h <= h_min {
+                return Err(SolveError::NonFinite { t: self.t });
+            }
+            let fac = if err_sq.is_finite() {
+                (0.9 * exp2(-0.5 / f64::from(tab.error_order + 1) * log2(err_sq))).max(tab.fac_min)
+            } else {
+                0.1
+            };
+            self.h = h * fac.min(1.0);
+            self.last_rejected = true;
+        }
+    }
+
+    /// The squared scaled RMS error of the step (Hairer's norms), so that no square
+    /// root sits on the path from one step to the next.
+    fn error_norm_sq(&self, h: f64, y_new: &State<N>) -> f64 {
+        let tab = &R::TABLEAU;
+        let sk = self.scale(&self.y, y_new);
+        let combine = |w: &[f64; S]| {
+            let mut e = State::<N>::zeros();
+            for j in 0..=tab.n_step {
+                if w[j] != 0.0 {
+                    e.axpy(w[j], &self.k[j], 1.0);
+                }
+            }
+            e.component_div(&sk).norm_squared()
+        };
+        let e5 = combine(&tab.e);
+        match &tab.e3 {
+            None => h * h * e5 / N as f64,
+            Some(w3) => {
+                let e3 = combine(w3);
+                if e5 == 0.0 && e3 == 0.0 {
+                    return 0.0;
+                }
+                h * h * e5 * e5 / ((e5 + 0.01 * e3) * N as f64)
+            }
+        }
+    }
+
+    fn accept(&mut self, h: f64, t_new: f64, y_new: State<N>, err_sq: f64) {
+        let tab = &R::TABLEAU;
+        self.stats.steps += 1;
+        self.t_old = self.t;
+        self.y_old = self.y;
+        self.h_done = t_new - self.t;
+        self.t = t_new;
+        self.y = y_new;
+        self.f = self.k[tab.n_step];
+        self.extras_ready = S == tab.n_step + 1;
+        if let Some(hf) = self.opts.fixed_step {
+            self.h = hf;
+            return;
+        }
+        // PI step control (Hairer's DOPRI5); with beta = 0 it is the classic I controller.
+        let expo = 1.0 / f64::from(tab.error_order + 1) - 0.75 * tab.beta;
+        let log_err = 0.5 * log2(err_sq.max(1e-20));
+        let mut fac = 0.9 * exp2(-expo * log_err + tab.beta * self.log_err_old);
+        fac = fac.clamp(tab.fac_min, tab.fac_max);
+        if self.last_rejected {
+            fac = fac.min(1.0);
+        }
+        self.log_err_old = log_err;
+        self.last_rejected = false;
+        self.h = h * fac;
+    }
+
+    /// Dense output over the last accepted step, evaluating the extra stages the
+    /// tableau needs for it (DOP853: three) on first use.
+    pub fn dense(&mut self) -> Dense<'_, N, S, D> {
+        if !self.extras_ready {
+            let (tab, h) = (&R::TABLEAU, self.h_done);
+            for s in tab.n_step + 1..S {
+                let mut ys = self.y_old;
+                for j in 0..s {
+                    let a = tab.a[s][j];
+                    if a != 0.0 {
+                        ys.axpy(h * a, &self.k[j], 1.0);
+                    }
+                }
+                self.k[s] = self.eval(self.t_old + tab.c[s] * h, &ys);
+            }
+            self.extras_ready = true;
+        }
+        Dense {
+            t0: self.t_old,
+            t1: self.t,
+            h: self.h_done,
+            y0: &self.y_old,
+            k: &self.k,
+            p: &R::TABLEAU.p,
+        }
+    }
+
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    pub fn y(&self) -> &State<N> {
+        &self.y
+    }
+    /// `f(t, y)` at the current point.
+    pub fn f(&self) -> &State<N> {
+        &self.f
+    }
+    pub fn t_old(&self) -> f64 {
+        self.t_old
+    }
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    pub fn system(&self) -> &Sys {
+        &self.sys
+    }
+    pub fn system_mut(&mut self) -> &mut Sys {
+        &mut self.sys
+    }
+    /// Evaluates the right-hand side at an arbitrary point (counted).
+    pub fn rhs(&mut self, t: f64, y: &State<N>) -> State<N> {
+        self.eval(t, y)
+    }
+}
+
+/// Hairer's starting value of the PI controller's memory, err_old = 1e-4.
+const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
+
+// Step-size factors need a few digits, not 16: these polynomial log2/exp2 (errors
+// 1.4e-5 and 1e-7, fitted by least squares on Chebyshev nodes) replace two libm pow
+// calls that sat on the critical path of every step. Arguments are positive normals.
+#[inline(always)]
+fn log2(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+    let u = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000) - 1.0;
+    let p = 1.4390929995758888e-05
+        + u * (1.4415920772065483
+            + u * (-0.7072534335743587
+                + u * (0.4115614823104674 + u * (-0.1898324465266773 + u * 0.04392862784794536))));
+    e + p
+}
+
+#[inline(always)]
+fn exp2(y: f64) -> f64 {
+    let y = y.clamp(-1000.0, 1000.0);
+    let k = y.floor();
+    let f = y - k;
+    let p = 0.9999998957631356
+        + f * (0.6931546200033188
+            + f * (0.2401407700917158
+                + f * (0.05586328265952245
+                    + f * (0.008946214666062526 + f * 0.0018951072911098906))));
+    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
+}
+
+/// The continuous extension of one step, valid on `[t0, t1]`.
+pub struct Dense<'a, const N: usize, const S: usize, const D: usize> {
+    pub t0: f64,
+    pub t1: f64,
+    h: f64,
+    y0: &'a State<N>,
+    k: &'a [State<N>; S],
+    p: &'a [[f64; D]; S],
+}
+
+impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
+    /// State and its time derivative at `t`.
+    pub fn eval(&self, t: f64) -> (State<N>, State<N>) {
+        let s = (t - self.t0) / self.h;
+        let mut y = *self.y0;
+        let mut dy = State::<N>::zeros();
+        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
+            // Horner in s for the polynomial and its derivative.
+            let (mut w, mut dw) = (0.0, 0.0);
+            for j in (0..D).rev() {
+                dw = dw * s + w;
+                w = w * s + pi[j];
+            }
+            let (w, dw) = (w * s, dw * s + w);
+            if w != 0.0 || dw != 0.0 {
+                y.axpy(self.h * w, ki, 1.0);
+                dy.axpy(dw, ki, 1.0);
+            }
+        }
+        (y, dy)
+    }
+}

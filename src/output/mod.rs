@@ -1,0 +1,230 @@
+//! What a run looks like to the outside: JSON (stable field names, with units), CSV and
+//! plain-text tables. Only this room and the CLI format; nothing here computes physics.
+
+use crate::model::Planar;
+use crate::model::linear::{StateSpace, trim_linear, trim_nonlinear};
+use crate::scenario::Scenario;
+use crate::sim::{Run, Sample};
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+
+/// Units of every numeric field of [`run_json`], by JSON path.
+pub const RUN_UNITS: &[(&str, &str)] = &[
+    ("end.t", "s"),
+    ("end.x", "m"),
+    ("end.xdot", "m/s"),
+    ("end.theta", "rad"),
+    ("end.thetadot", "rad/s"),
+    ("max_speed.v", "m/s"),
+    ("max_speed.t", "s"),
+    ("stats.rhs_evals", "1"),
+    ("stats.steps", "1"),
+    ("stats.rejected", "1"),
+];
+
+fn units_map(pairs: &[(&str, &str)]) -> Value {
+    Value::Object(
+        pairs
+            .iter()
+            .map(|(k, u)| (k.to_string(), Value::String(u.to_string())))
+            .collect(),
+    )
+}
+
+/// The `simulate --format json` object.
+pub fn run_json(scenario: &Scenario, run: &Run) -> Value {
+    let e = &run.end;
+    json!({
+        "model": scenario.model.name(),
+        "end": {
+            "reason": e.reason.name(),
+            "t": e.t, "x": e.x, "xdot": e.xdot, "theta": e.theta, "thetadot": e.thetadot,
+        },
+        "max_speed": { "v": run.max_speed.v, "t": run.max_speed.t },
+        "stats": {
+            "rhs_evals": run.stats.rhs_evals,
+            "steps": run.stats.steps,
+            "rejected": run.stats.rejected,
+            "method": scenario.solver.method.resolve(scenario.solver.rtol).name(),
+        },
+        "units": units_map(RUN_UNITS),
+        "scenario": serde_json::to_value(scenario).expect("a scenario is plain data"),
+        "version": crate::VERSION,
+    })
+}
+
+/// Column names of [`run_csv`], the same names as the JSON paths.
+pub const RUN_CSV_HEADER: &str = "model,end.reason,end.t,end.x,end.xdot,end.theta,end.thetadot,max_speed.v,max_speed.t,stats.rhs_evals,stats.steps,stats.rejected";
+
+/// `simulate --format csv`: a header and one row.
+pub fn run_csv(scenario: &Scenario, run: &Run) -> String {
+    let e = &run.end;
+    format!(
+        "{RUN_CSV_HEADER}\n{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        scenario.model.name(),
+        e.reason.name(),
+        e.t,
+        e.x,
+        e.xdot,
+        e.theta,
+        e.thetadot,
+        run.max_speed.v,
+        run.max_speed.t,
+        run.stats.rhs_evals,
+        run.stats.steps,
+        run.stats.rejected
+    )
+}
+
+/// `simulate --format table`: for people.
+pub fn run_table(scenario: &Scenario, run: &Run) -> String {
+    let e = &run.end;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "dicycle {}: {} model, stop rule {}, beta = {:.6} rad ({:.4} deg)",
+        crate::VERSION,
+        scenario.model.name(),
+        scenario.stop.rule.name(),
+        scenario.input.beta,
+        scenario.input.beta.to_degrees()
+    );
+    let _ = writeln!(s, "  end          {} at t = {:.9} s", e.reason.name(), e.t);
+    let _ = writeln!(s, "  x            {:.9} m", e.x);
+    let _ = writeln!(s, "  xdot         {:.9} m/s", e.xdot);
+    let _ = writeln!(
+        s,
+        "  theta        {:.9} rad ({:.4} deg)",
+        e.theta,
+        e.theta.to_degrees()
+    );
+    let _ = writeln!(s, "  thetadot     {:.9} rad/s", e.thetadot);
+    let _ = writeln!(
+        s,
+        "  max speed    {:.9} m/s ({:.4} km/h) at t = {:.9} s",
+        run.max_speed.v,
+        run.max_speed.v * 3.6,
+        run.max_speed.t
+    );
+    let _ = writeln!(
+        s,
+        "  solver       {} rhs evaluations, {} steps, {} rejected",
+        run.stats.rhs_evals, run.stats.steps, run.stats.rejected
+    );
+    s
+}
+
+pub const TRAJECTORY_HEADER: &str = "t [s],x [m],xdot [m/s],theta [rad],thetadot [rad/s],force [N]";
+
+/// The sampled trajectory written by `simulate --out`.
+pub fn trajectory_csv(samples: &[Sample]) -> String {
+    let mut s = String::with_capacity(64 * samples.len() + 80);
+    s.push_str(TRAJECTORY_HEADER);
+    s.push('\n');
+    for p in samples {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            p.t, p.y[0], p.y[1], p.y[2], p.y[3], p.force
+        );
+    }
+    s
+}
+
+/// `dicycle linearize --format json`.
+pub fn linearize_json(scenario: &Scenario) -> Value {
+    let p = Planar::new(&scenario.vehicle, scenario.input.beta);
+    let ss = StateSpace::new(&p);
+    let rows = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Value {
+        (0..r)
+            .map(|i| (0..c).map(|j| m(i, j)).collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+            .into()
+    };
+    let (tl, tn) = (trim_linear(&p), trim_nonlinear(&p));
+    json!({
+        "A": rows(&|i, j| ss.a[(i, j)], 4, 4),
+        "B": rows(&|i, j| ss.b[(i, j)], 4, 2),
+        "B_columns": ["F", "beta"],
+        "state": ["x", "xdot", "theta", "thetadot"],
+        "eigenvalues": ss.eigenvalues().iter().map(|z| json!({"re": z.re, "im": z.im})).collect::<Vec<_>>(),
+        "trim_force": tl.force,
+        "trim_acceleration": tl.acceleration,
+        "trim_force_nonlinear": tn.force,
+        "trim_acceleration_nonlinear": tn.acceleration,
+        "constants": serde_json::to_value(p.k).expect("plain data"),
+        "beta": p.beta,
+        "units": units_map(&[
+            ("A", "SI per state (1/s, 1/s^2 ...)"),
+            ("B", "column F: m/s^2/N and rad/s^2/N; column beta: m/s^2/rad and rad/s^2/rad"),
+            ("eigenvalues", "1/s"),
+            ("trim_force", "N"),
+            ("trim_acceleration", "m/s^2"),
+            ("trim_force_nonlinear", "N"),
+            ("trim_acceleration_nonlinear", "m/s^2"),
+            ("constants.A", "kg"),
+            ("constants.B", "kg*m"),
+            ("constants.C", "kg*m^2"),
+            ("beta", "rad"),
+        ]),
+        "version": crate::VERSION,
+    })
+}
+
+/// `dicycle linearize --format table`.
+pub fn linearize_table(scenario: &Scenario) -> String {
+    let v = linearize_json(scenario);
+    let mut s = String::new();
+    let num = |x: &Value| x.as_f64().unwrap_or(f64::NAN);
+    let _ = writeln!(
+        s,
+        "linear model (seed eq. 9-10), beta = {:.6} rad; y = [x, xdot, theta, thetadot], u = [F, beta]",
+        num(&v["beta"])
+    );
+    let k = &v["constants"];
+    let _ = writeln!(
+        s,
+        "constants   A = {} kg, B = {} kg*m, C = {} kg*m^2",
+        k["A"], k["B"], k["C"]
+    );
+    let _ = writeln!(s, "A =");
+    for r in v["A"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            s,
+            "  {}",
+            r.as_array()
+                .into_iter()
+                .flatten()
+                .map(|x| format!("{:>14.8}", num(x)))
+                .collect::<String>()
+        );
+    }
+    let _ = writeln!(s, "B =            F           beta");
+    for r in v["B"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            s,
+            "  {}",
+            r.as_array()
+                .into_iter()
+                .flatten()
+                .map(|x| format!("{:>14.8}", num(x)))
+                .collect::<String>()
+        );
+    }
+    let ev: Vec<String> = v["eigenvalues"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|z| format!("{:.6}{:+.6}i", num(&z["re"]), num(&z["im"])))
+        .collect();
+    let _ = writeln!(s, "eigenvalues {} (1/s)", ev.join(", "));
+    let _ = writeln!(
+        s,
+        "trim        linear F* = {:.6} N (a = {:.6} m/s^2), nonlinear F* = {:.6} N (a = {:.6} m/s^2)",
+        num(&v["trim_force"]),
+        num(&v["trim_acceleration"]),
+        num(&v["trim_force_nonlinear"]),
+        num(&v["trim_acceleration_nonlinear"])
+    );
+    s
+}

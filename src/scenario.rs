@@ -1,0 +1,412 @@
+//! Scenario files: the TOML schema, `--set key=value` overrides and validation.
+//!
+//! ```text
+//! file.toml ─parse─▶ toml::Table ─--set─▶ toml::Table ─serde (deny_unknown_fields)─▶ Scenario
+//!           ─validate─▶ Scenario ─build─▶ sim::Setup
+//! ```
+//! Keys are the stable names that `--set`, studies and the JSON output share, e.g.
+//! `input.force`, `vehicle.user_mass`, `stop.rule`. The schema is in `docs/scenarios.md`.
+
+use crate::input::Force;
+use crate::model::{ModelKind, Planar};
+use crate::ode::{Options, State};
+use crate::sim::{Method, Setup, StopRule};
+use crate::units::{self, Dim};
+use crate::vehicle::Vehicle;
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+use std::fmt;
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub model: ModelKind,
+    pub vehicle: Vehicle,
+    pub input: InputCfg,
+    pub initial: Initial,
+    pub stop: StopCfg,
+    pub solver: SolverCfg,
+    pub output: OutputCfg,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InputCfg {
+    /// A number (a step at t = 0) or a table with `kind = "step" | "ramp" | "pulse" | "table"`.
+    #[serde(deserialize_with = "force_input")]
+    pub force: Force,
+    /// β, the user's lean relative to the transporter [rad].
+    #[serde(deserialize_with = "units::angle")]
+    pub beta: f64,
+}
+
+impl Default for InputCfg {
+    fn default() -> Self {
+        InputCfg {
+            force: Force::default(),
+            beta: 5f64.to_radians(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Initial {
+    #[serde(deserialize_with = "units::length")]
+    pub x: f64,
+    #[serde(deserialize_with = "units::speed")]
+    pub xdot: f64,
+    #[serde(deserialize_with = "units::angle")]
+    pub theta: f64,
+    #[serde(deserialize_with = "units::angular_speed")]
+    pub thetadot: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StopCfg {
+    pub rule: StopRule,
+    #[serde(deserialize_with = "units::time")]
+    pub t_end: f64,
+    #[serde(
+        deserialize_with = "units::opt_length",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub x_max: Option<f64>,
+}
+
+impl Default for StopCfg {
+    fn default() -> Self {
+        StopCfg {
+            rule: StopRule::Theta,
+            t_end: 30.0,
+            x_max: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverCfg {
+    #[serde(deserialize_with = "units::plain")]
+    pub rtol: f64,
+    #[serde(deserialize_with = "units::plain")]
+    pub atol: f64,
+    pub method: Method,
+}
+
+impl Default for SolverCfg {
+    fn default() -> Self {
+        SolverCfg {
+            rtol: 1e-9,
+            atol: 1e-12,
+            method: Method::Auto,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputCfg {
+    /// Trajectory sample interval for `--out` [s].
+    #[serde(deserialize_with = "units::time")]
+    pub dt: f64,
+}
+
+impl Default for OutputCfg {
+    fn default() -> Self {
+        OutputCfg { dt: 0.01 }
+    }
+}
+
+fn force_input<'de, D: Deserializer<'de>>(d: D) -> Result<Force, D::Error> {
+    struct V;
+    impl<'de> Visitor<'de> for V {
+        type Value = Force;
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a force in N (a step at t = 0), such as 82 or \"82N\", or a table with kind = step | ramp | pulse | table")
+        }
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<Force, E> {
+            Ok(Force::Step { value: v, t0: 0.0 })
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<Force, E> {
+            self.visit_f64(v as f64)
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<Force, E> {
+            self.visit_f64(v as f64)
+        }
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<Force, E> {
+            units::parse(v, Dim::Force)
+                .map_err(E::custom)
+                .and_then(|f| self.visit_f64(f))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Force, A::Error> {
+            Force::deserialize(de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    d.deserialize_any(V)
+}
+
+/// Bad input: always names the key (or file) and, for a bad value, the allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: {msg}")]
+    Io { path: String, msg: String },
+    #[error("{path}: TOML parse error at line {line}, column {col}: {msg}")]
+    Parse {
+        path: String,
+        line: usize,
+        col: usize,
+        msg: String,
+    },
+    #[error("{key}: {msg}")]
+    Field { key: String, msg: String },
+    #[error("{key} = {value}: must be {allowed}")]
+    Range {
+        key: String,
+        value: f64,
+        allowed: String,
+    },
+}
+
+impl ScenarioError {
+    fn range(key: &str, value: f64, allowed: impl Into<String>) -> Self {
+        ScenarioError::Range {
+            key: key.into(),
+            value,
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// Reads a TOML file into a table, with a one-line error naming the file and position.
+pub fn read_table(path: &Path) -> Result<toml::Table, ScenarioError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        path: name.clone(),
+        msg: e.to_string(),
+    })?;
+    parse_table(&text, &name)
+}
+
+pub fn parse_table(text: &str, name: &str) -> Result<toml::Table, ScenarioError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start).min(text.len());
+        let line = text[..offset].matches('\n').count() + 1;
+        let col = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1) + 1;
+        ScenarioError::Parse {
+            path: name.into(),
+            line,
+            col,
+            msg: e.message().trim().replace('\n', " "),
+        }
+    })
+}
+
+/// Parses the value of `--set key=value`: a TOML literal where it is one (`82`, `true`,
+/// `"text"`, `[1, 2]`), otherwise the raw text as a string (`5deg`, `nonlinear`).
+pub fn parse_value(text: &str) -> toml::Value {
+    let text = text.trim();
+    match format!("v = {text}").parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(text.into())),
+        Err(_) => toml::Value::String(text.into()),
+    }
+}
+
+/// Splits `key=value`.
+pub fn split_assignment(arg: &str) -> Result<(String, String), ScenarioError> {
+    match arg.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().into(), v.into())),
+        _ => Err(ScenarioError::Field {
+            key: arg.into(),
+            msg: "expected key=value, such as input.force=82".into(),
+        }),
+    }
+}
+
+/// Sets a dotted key in a table, creating intermediate tables. A scalar on the path is
+/// replaced: `input.force=82` turns a force table into a step.
+pub fn set_key(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), ScenarioError> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(ScenarioError::Field {
+            key: key.into(),
+            msg: "empty key segment".into(),
+        });
+    }
+    let mut cur = table;
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => {
+                return Err(ScenarioError::Field {
+                    key: key.into(),
+                    msg: format!(
+                        "{} is a value, not a table, so it has no field {}",
+                        parts[..=i].join("."),
+                        parts[i + 1]
+                    ),
+                });
+            }
+        };
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Deserializes a typed value from a table; errors name the dotted key.
+pub fn from_table<T: serde::de::DeserializeOwned>(
+    table: toml::Table,
+    prefix: &str,
+) -> Result<T, ScenarioError> {
+    let result: Result<T, _> = serde_path_to_error::deserialize(toml::Value::Table(table));
+    result.map_err(|e| {
+        let path = e.path().to_string();
+        let key = match (prefix.is_empty(), path.as_str()) {
+            (_, ".") | (_, "") => {
+                if prefix.is_empty() {
+                    "scenario".to_string()
+                } else {
+                    prefix.to_string()
+                }
+            }
+            (true, p) => p.to_string(),
+            (false, p) => format!("{prefix}.{p}"),
+        };
+        let msg = e.into_inner().to_string().replace('\n', " ");
+        // toml appends "in `key`"; the key is already in front.
+        let msg = match msg.trim_end().rsplit_once(" in `") {
+            Some((head, tail)) if tail.ends_with('`') => head.to_string(),
+            _ => msg.trim_end().to_string(),
+        };
+        ScenarioError::Field { key, msg }
+    })
+}
+
+impl Scenario {
+    /// File (optional) + overrides in order → validated scenario.
+    pub fn resolve(
+        file: Option<&Path>,
+        sets: &[(String, String)],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut table = match file {
+            Some(p) => read_table(p)?,
+            None => toml::Table::new(),
+        };
+        for (k, v) in sets {
+            set_key(&mut table, k, parse_value(v))?;
+        }
+        let s: Scenario = from_table(table, "")?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        const FIN: &str = "finite";
+        self.vehicle.validate().map_err(|e| {
+            ScenarioError::range(&format!("vehicle.{}", e.field), e.value, e.allowed)
+        })?;
+        self.input.force.validate().map_err(|e| {
+            ScenarioError::range(&format!("input.force.{}", e.field), e.value, e.allowed)
+        })?;
+        let beta = self.input.beta;
+        if !(beta.is_finite() && beta.abs() < FRAC_PI_2) {
+            return Err(ScenarioError::range(
+                "input.beta",
+                beta,
+                "finite with |value| < pi/2 rad (90deg)",
+            ));
+        }
+        let i = &self.initial;
+        for (k, v) in [
+            ("initial.x", i.x),
+            ("initial.xdot", i.xdot),
+            ("initial.thetadot", i.thetadot),
+        ] {
+            if !v.is_finite() {
+                return Err(ScenarioError::range(k, v, FIN));
+            }
+        }
+        let (lean, what) = match self.stop.rule {
+            StopRule::Theta => (
+                i.theta,
+                "|value| < pi/2 rad (the theta stop rule would end the run at once)",
+            ),
+            StopRule::Handlebar => (
+                i.theta + beta,
+                "|value + input.beta| < pi/2 rad (the handlebar stop rule would end the run at once)",
+            ),
+        };
+        if !(i.theta.is_finite() && lean.abs() < FRAC_PI_2) {
+            return Err(ScenarioError::range("initial.theta", i.theta, what));
+        }
+        let t_end = self.stop.t_end;
+        if !(t_end.is_finite() && t_end > 0.0) {
+            return Err(ScenarioError::range(
+                "stop.t_end",
+                t_end,
+                "positive and finite (0 < value < inf), in s",
+            ));
+        }
+        if let Some(x_max) = self.stop.x_max
+            && !(x_max.is_finite() && x_max > i.x)
+        {
+            return Err(ScenarioError::range(
+                "stop.x_max",
+                x_max,
+                format!("finite and greater than initial.x = {} m", i.x),
+            ));
+        }
+        let rtol = self.solver.rtol;
+        if !(1e-14..=0.1).contains(&rtol) {
+            return Err(ScenarioError::range("solver.rtol", rtol, "in [1e-14, 0.1]"));
+        }
+        let atol = self.solver.atol;
+        if !(atol > 0.0 && atol <= 1.0) {
+            return Err(ScenarioError::range("solver.atol", atol, "in (0, 1]"));
+        }
+        let dt = self.output.dt;
+        if !(dt.is_finite() && dt > 0.0 && t_end / dt <= 1e7) {
+            return Err(ScenarioError::range(
+                "output.dt",
+                dt,
+                format!("positive with at most 1e7 samples over stop.t_end = {t_end} s"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The solve this scenario describes (assumes [`Scenario::validate`] passed).
+    pub fn setup(&self) -> Setup {
+        let i = &self.initial;
+        let mut corners = self.input.force.corners();
+        corners.sort_by(f64::total_cmp);
+        Setup {
+            model: self.model,
+            planar: Planar::new(&self.vehicle, self.input.beta),
+            force: self.input.force.clone(),
+            corners,
+            y0: State::<4>::new(i.x, i.xdot, i.theta, i.thetadot),
+            stop: self.stop.rule,
+            t_end: self.stop.t_end,
+            x_max: self.stop.x_max,
+            opts: Options {
+                rtol: self.solver.rtol,
+                atol: self.solver.atol,
+                ..Options::default()
+            },
+            method: self.solver.method,
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! Quantities as people type them: `5deg`, `20 km/h`, `300 N`, or a bare number in SI.
+//! Everything inside dicycle is SI with angles in radians.
+
+use serde::de::{self, Deserializer, Visitor};
+use std::fmt;
+
+/// What a number measures; decides which unit suffixes it accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dim {
+    Angle,
+    AngularSpeed,
+    Length,
+    Time,
+    Speed,
+    Acceleration,
+    Force,
+    ForceRate,
+    Mass,
+    Inertia,
+    Plain,
+}
+
+type Convert = fn(f64) -> f64;
+
+impl Dim {
+    /// Accepted suffixes (lower-case, spaces removed) and their conversion to SI.
+    fn units(self) -> &'static [(&'static str, Convert)] {
+        match self {
+            Dim::Angle => &[
+                ("rad", |v| v),
+                ("deg", f64::to_radians),
+                ("°", f64::to_radians),
+            ],
+            Dim::AngularSpeed => &[("rad/s", |v| v), ("deg/s", f64::to_radians)],
+            Dim::Length => &[
+                ("m", |v| v),
+                ("cm", |v| v / 100.0),
+                ("mm", |v| v / 1000.0),
+                ("km", |v| v * 1000.0),
+            ],
+            Dim::Time => &[("s", |v| v), ("ms", |v| v / 1000.0), ("min", |v| v * 60.0)],
+            // 20 km/h is 20/3.6 m/s, computed as a division so that it is the nearest double.
+            Dim::Speed => &[("m/s", |v| v), ("km/h", |v| v / 3.6)],
+            Dim::Acceleration => &[("m/s^2", |v| v), ("m/s²", |v| v)],
+            Dim::Force => &[("n", |v| v), ("kn", |v| v * 1000.0)],
+            Dim::ForceRate => &[("n/s", |v| v)],
+            Dim::Mass => &[("kg", |v| v), ("g", |v| v / 1000.0)],
+            Dim::Inertia => &[
+                ("kg*m^2", |v| v),
+                ("kg·m²", |v| v),
+                ("kgm^2", |v| v),
+                ("kg*m²", |v| v),
+            ],
+            Dim::Plain => &[],
+        }
+    }
+
+    pub fn si_unit(self) -> &'static str {
+        match self {
+            Dim::Angle => "rad",
+            Dim::AngularSpeed => "rad/s",
+            Dim::Length => "m",
+            Dim::Time => "s",
+            Dim::Speed => "m/s",
+            Dim::Acceleration => "m/s^2",
+            Dim::Force => "N",
+            Dim::ForceRate => "N/s",
+            Dim::Mass => "kg",
+            Dim::Inertia => "kg*m^2",
+            Dim::Plain => "1",
+        }
+    }
+
+    fn example(self) -> &'static str {
+        match self {
+            Dim::Angle => "0.1 or 5deg",
+            Dim::AngularSpeed => "0.5 or 10deg/s",
+            Dim::Length => "1.5 or 150cm",
+            Dim::Time => "2.5 or 500ms",
+            Dim::Speed => "4 or 20km/h",
+            Dim::Acceleration => "0.5 or 0.5m/s^2",
+            Dim::Force => "82 or 82N",
+            Dim::ForceRate => "40 or 40N/s",
+            Dim::Mass => "61 or 61kg",
+            Dim::Inertia => "20 or 20kg*m^2",
+            Dim::Plain => "1e-6",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{text:?} is not a valid {kind}: expected a number in {si} or with a unit, such as {example}"
+)]
+pub struct UnitError {
+    pub text: String,
+    pub kind: &'static str,
+    pub si: &'static str,
+    pub example: &'static str,
+}
+
+fn kind_name(d: Dim) -> &'static str {
+    match d {
+        Dim::Angle => "angle",
+        Dim::AngularSpeed => "angular speed",
+        Dim::Length => "length",
+        Dim::Time => "time",
+        Dim::Speed => "speed",
+        Dim::Acceleration => "acceleration",
+        Dim::Force => "force",
+        Dim::ForceRate => "force rate",
+        Dim::Mass => "mass",
+        Dim::Inertia => "moment of inertia",
+        Dim::Plain => "number",
+    }
+}
+
+/// Parses `"5deg"`, `"5 deg"`, `"20 km/h"`, `"0.24"` into SI.
+pub fn parse(text: &str, dim: Dim) -> Result<f64, UnitError> {
+    let err = || UnitError {
+        text: text.to_string(),
+        kind: kind_name(dim),
+        si: dim.si_unit(),
+        example: dim.example(),
+    };
+    let compact: String = text
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect::<String>()
+        .to_lowercase();
+    // The number is the longest prefix that parses; the rest is the unit.
+    let split = compact
+        .char_indices()
+        .map(|(i, _)| i)
+        .chain(std::iter::once(compact.len()))
+        .rev()
+        .find(|&i| i > 0 && compact[..i].parse::<f64>().is_ok())
+        .ok_or_else(err)?;
+    let value: f64 = compact[..split].parse().map_err(|_| err())?;
+    let unit = &compact[split..];
+    if unit.is_empty() {
+        return Ok(value);
+    }
+    dim.units()
+        .iter()
+        .find(|(u, _)| *u == unit)
+        .map(|(_, f)| f(value))
+        .ok_or_else(err)
+}
+
+struct QuantityVisitor(Dim);
+
+impl Visitor<'_> for QuantityVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(
+            f,
+            "a {} in {} or a string with a unit such as {:?}",
+            kind_name(self.0),
+            self.0.si_unit(),
+            self.0.example()
+        )
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
+        parse(v, self.0).map_err(E::custom)
+    }
+}
+
+/// Serde helpers: `#[serde(deserialize_with = "units::angle")]` and friends.
+macro_rules! quantity_fns {
+    ($($name:ident => $dim:expr),* $(,)?) => {$(
+        pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+            d.deserialize_any(QuantityVisitor($dim))
+        }
+    )*};
+}
+
+quantity_fns! {
+    angle => Dim::Angle,
+    angular_speed => Dim::AngularSpeed,
+    length => Dim::Length,
+    time => Dim::Time,
+    speed => Dim::Speed,
+    acceleration => Dim::Acceleration,
+    force => Dim::Force,
+    force_rate => Dim::ForceRate,
+    mass => Dim::Mass,
+    inertia => Dim::Inertia,
+    plain => Dim::Plain,
+}
+
+/// `Option<f64>` with units.
+pub fn opt_length<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    length(d).map(Some)
+}

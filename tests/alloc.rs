@@ -1,0 +1,82 @@
+//! A solve allocates nothing: counted by a global allocator. One test in this binary,
+//! so no other thread allocates while it counts.
+
+use dicycle::input::Force;
+use dicycle::model::ModelKind;
+use dicycle::scenario::Scenario;
+use dicycle::sim::{Method, StopRule};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_solve_does_not_allocate() {
+    let forces = [
+        Force::Step {
+            value: 294.4,
+            t0: 0.0,
+        },
+        Force::Pulse {
+            value: 300.0,
+            t0: 0.3,
+            duration: 0.4,
+        },
+        Force::Table {
+            points: vec![[0.0, 0.0], [0.5, 120.0], [1.0, 60.0]],
+        },
+    ];
+    let mut setups = Vec::new();
+    for model in [ModelKind::Linear, ModelKind::Nonlinear] {
+        for method in [Method::Dp5, Method::Dop853] {
+            for force in &forces {
+                let mut s = Scenario::default();
+                s.model = model;
+                s.input.force = force.clone();
+                s.input.beta = 0.01;
+                s.initial.theta = 0.24;
+                s.stop.rule = StopRule::Handlebar;
+                s.stop.x_max = Some(2.0);
+                s.solver.method = method;
+                setups.push(s.setup());
+            }
+        }
+    }
+    let mut evals = 0;
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for setup in &setups {
+        evals += setup.run().unwrap().stats.rhs_evals;
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert!(evals > 1000, "the solves did work");
+    let probe = std::hint::black_box(vec![1u8; 16]);
+    assert!(
+        ALLOCS.load(Ordering::SeqCst) > after,
+        "the counter sees allocations"
+    );
+    drop(probe);
+    assert_eq!(
+        after - before,
+        0,
+        "heap allocations during {} solves",
+        setups.len()
+    );
+}

@@ -1,0 +1,222 @@
+//! The command line: outputs, and bad input → exit 2 with a one-line message naming the field.
+
+use std::process::Command;
+
+fn dicycle(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("dicycle-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn assert_bad_input(args: &[&str], names: &str) {
+    let (code, stdout, stderr) = dicycle(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {stderr}");
+    assert!(stdout.is_empty(), "{args:?}: no output on error");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: one line, got {stderr:?}"
+    );
+    assert!(
+        stderr.contains(names),
+        "{args:?}: {stderr:?} should name {names}"
+    );
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_field() {
+    assert_bad_input(&["simulate", "--force", "nan"], "input.force");
+    assert_bad_input(&["simulate", "--beta", "abc"], "input.beta");
+    assert_bad_input(
+        &["simulate", "--set", "vehicle.user_mass=-5"],
+        "vehicle.user_mass",
+    );
+    assert_bad_input(&["simulate", "--rtol", "0"], "solver.rtol");
+    assert_bad_input(&["simulate", "--t-end", "-5"], "stop.t_end");
+    assert_bad_input(
+        &["simulate", "--set", "vehicle.wheel_radius=0"],
+        "vehicle.wheel_radius",
+    );
+    assert_bad_input(&["simulate", "--set", "stop.rule=sideways"], "stop.rule");
+    assert_bad_input(&["simulate", "--model", "quantum"], "model");
+    assert_bad_input(&["simulate", "--theta0", "100deg"], "initial.theta");
+    assert_bad_input(&["simulate", "--set", "nonsense"], "nonsense");
+    let unknown = tmp(
+        "unknown.toml",
+        "model = \"linear\"\n[vehicle]\nbase_mas = 35\n",
+    );
+    assert_bad_input(&["simulate", "--scenario", &unknown], "base_mas");
+    let broken = tmp("broken.toml", "model = \"linear\"\n[input\nforce = 3\n");
+    assert_bad_input(
+        &["simulate", "--scenario", &broken],
+        "broken.toml: TOML parse error at line 2",
+    );
+    assert_bad_input(
+        &["simulate", "--scenario", "/nonexistent/file.toml"],
+        "/nonexistent/file.toml",
+    );
+    let table = tmp(
+        "table.toml",
+        "[input.force]\nkind = \"table\"\npoints = [[0, 1], [0, 2]]\n",
+    );
+    assert_bad_input(
+        &["simulate", "--scenario", &table],
+        "input.force.points[1][0]",
+    );
+    let file = tmp("a-file", "");
+    assert_bad_input(&["simulate", "--out", &file], "--out");
+}
+
+#[test]
+fn json_has_the_documented_fields() {
+    let (code, stdout, stderr) = dicycle(&["simulate", "--force", "82", "--format", "json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["model"], "nonlinear");
+    for f in ["t", "x", "xdot", "theta", "thetadot"] {
+        assert!(v["end"][f].is_f64(), "end.{f}");
+        assert!(
+            v["units"][format!("end.{f}")].is_string(),
+            "units of end.{f}"
+        );
+    }
+    assert_eq!(v["end"]["reason"], "fell_forward");
+    assert!(v["max_speed"]["v"].as_f64().unwrap() > 0.0 && v["max_speed"]["t"].is_f64());
+    assert!(
+        v["stats"]["rhs_evals"].as_u64().unwrap() > 0
+            && v["stats"]["steps"].is_u64()
+            && v["stats"]["rejected"].is_u64()
+    );
+    assert_eq!(v["scenario"]["input"]["force"]["value"], 82.0);
+    assert_eq!(v["version"], env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn flags_sets_and_units_agree() {
+    let a = dicycle(&[
+        "simulate", "--force", "82", "--beta", "5deg", "--format", "csv",
+    ])
+    .1;
+    let b = dicycle(&[
+        "simulate",
+        "--set",
+        "input.force=82N",
+        "--set",
+        &format!("input.beta={}", 5f64.to_radians()),
+        "--format",
+        "csv",
+    ])
+    .1;
+    assert_eq!(a, b);
+    // --set on a table force replaces it with a step.
+    let table = tmp(
+        "t.toml",
+        "[input.force]\nkind = \"table\"\npoints = [[0, 10], [1, 200]]\n",
+    );
+    let c = dicycle(&[
+        "simulate",
+        "--scenario",
+        &table,
+        "--set",
+        "input.force=82",
+        "--format",
+        "csv",
+    ])
+    .1;
+    assert_eq!(a, c);
+}
+
+#[test]
+fn out_dir_gets_trajectory_scenario_and_summary() {
+    let dir = std::env::temp_dir().join(format!("dicycle-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display().to_string();
+    let (code, _, stderr) = dicycle(&[
+        "simulate",
+        "--force",
+        "65",
+        "--out",
+        &d,
+        "--set",
+        "output.dt=0.1",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t [s],x [m],xdot [m/s],theta [rad],thetadot [rad/s],force [N]"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows[1][0] - 0.1).abs() < 1e-15);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        rows.last().unwrap()[0],
+        summary["end"]["t"].as_f64().unwrap()
+    );
+    // The resolved scenario reproduces the run.
+    let s = dir.join("scenario.toml").display().to_string();
+    let again = dicycle(&["simulate", "--scenario", &s, "--format", "json"]).1;
+    let again: serde_json::Value = serde_json::from_str(&again).unwrap();
+    assert_eq!(again["end"], summary["end"]);
+}
+
+#[test]
+fn linearize_json() {
+    let (code, stdout, _) = dicycle(&["linearize", "--beta", "0.01", "--format", "json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["A"].as_array().unwrap().len(), 4);
+    assert_eq!(v["B"][1].as_array().unwrap().len(), 2);
+    assert_eq!(v["eigenvalues"].as_array().unwrap().len(), 4);
+    assert!(
+        (v["trim_force"].as_f64().unwrap() - v["constants"]["A"].as_f64().unwrap() * 9.81 * 0.01)
+            .abs()
+            < 1e-12
+    );
+    assert!(v["trim_force_nonlinear"].is_f64() && v["trim_acceleration"].is_f64());
+}
+
+#[test]
+fn seed_scenarios_run() {
+    for (file, force) in [
+        ("fig07-simulink-65N", 65.0),
+        ("fig08-simulink-82N", 82.0),
+        ("fig09-simulink-50N", 50.0),
+        ("fig10-simulink-90N", 90.0),
+    ] {
+        let path = format!("{}/scenarios/{file}.toml", env!("CARGO_MANIFEST_DIR"));
+        let (code, stdout, stderr) =
+            dicycle(&["simulate", "--scenario", &path, "--format", "json"]);
+        assert_eq!(code, 0, "{file}: {stderr}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        assert_eq!(v["model"], "linear");
+        assert_eq!(v["scenario"]["stop"]["rule"], "theta");
+        assert_eq!(v["scenario"]["input"]["force"]["value"], force);
+        assert!(
+            (v["scenario"]["input"]["beta"].as_f64().unwrap() - 5f64.to_radians()).abs() < 1e-16
+        );
+    }
+}

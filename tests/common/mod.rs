@@ -1,0 +1,47 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use dicycle::input::Force;
+use dicycle::model::ModelKind;
+use dicycle::scenario::Scenario;
+use dicycle::sim::{Method, StopRule};
+use dicycle::vehicle::Vehicle;
+use serde_json::Value;
+
+/// |got − ref| / max(|ref|, 1): the error measure every accuracy criterion uses.
+pub fn rel_err(got: f64, reference: f64) -> f64 {
+    (got - reference).abs() / reference.abs().max(1.0)
+}
+
+pub fn load_json(name: &str) -> Value {
+    let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(&path).expect("reference data present"))
+        .expect("valid JSON")
+}
+
+/// A scenario from one case of `tests/data/reference_runs.json`.
+pub fn scenario_from_case(case: &Value, rtol: f64, atol: f64, method: Method) -> Scenario {
+    let mut s = Scenario::default();
+    s.model = match case["model"].as_str().unwrap() {
+        "linear" => ModelKind::Linear,
+        _ => ModelKind::Nonlinear,
+    };
+    s.vehicle = serde_json::from_value::<Vehicle>(case["vehicle"].clone()).unwrap();
+    s.input.force = serde_json::from_value::<Force>(case["input"].clone()).unwrap();
+    s.input.beta = case["beta"].as_f64().unwrap();
+    s.initial.theta = case["theta0"].as_f64().unwrap();
+    s.initial.x = case["x0"].as_f64().unwrap();
+    s.initial.xdot = case["xdot0"].as_f64().unwrap();
+    s.initial.thetadot = case["thetadot0"].as_f64().unwrap();
+    s.stop.rule = match case["stop"].as_str().unwrap() {
+        "theta" => StopRule::Theta,
+        _ => StopRule::Handlebar,
+    };
+    s.stop.t_end = case["t_end"].as_f64().unwrap();
+    s.stop.x_max = case["x_max"].as_f64();
+    s.solver.rtol = rtol;
+    s.solver.atol = atol;
+    s.solver.method = method;
+    s.validate().expect("reference case is valid");
+    s
+}
