@@ -63,6 +63,7 @@ pub enum Stop {
 pub struct Outcome<const N: usize> {
     pub t: f64,
     pub y: State<N>,
+    /// dy/dt at `t`: exact at the end of the span, from the dense output at an event.
     pub dydt: State<N>,
     pub stop: Stop,
     pub stats: Stats,

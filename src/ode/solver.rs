@@ -128,6 +128,7 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
 
     /// Takes one accepted step that ends at or before `t_bound` (landing on it exactly
     /// when it is within reach).
+    #[inline(always)]
     pub fn step(&mut self, t_bound: f64) -> Result<(), SolveError> {
         let tab = &R::TABLEAU;
         let ns = tab.n_step;
@@ -309,31 +310,43 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
 /// Hairer's starting value of the PI controller's memory, err_old = 1e-4.
 const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
 
-// Step-size factors need a few digits, not 16: these polynomial log2/exp2 (errors
-// 1.4e-5 and 1e-7, fitted by least squares on Chebyshev nodes) replace two libm pow
-// calls that sat on the critical path of every step. Arguments are positive normals.
+// Step-size factors need a few digits, not 16. These cubic log2/exp2 on reduced ranges
+// (errors 7e-4 and 1e-4, least-squares fits on Chebyshev nodes, evaluated by Estrin's
+// scheme) replace two libm pow calls that sat on the critical path of every step.
+// They take positive normal arguments, and they are pure arithmetic, so the step
+// sequence is the same on every platform.
 #[inline(always)]
 fn log2(x: f64) -> f64 {
     let bits = x.to_bits();
-    let e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
-    let u = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000) - 1.0;
-    let p = 1.4390929995758888e-05
-        + u * (1.4415920772065483
-            + u * (-0.7072534335743587
-                + u * (0.4115614823104674 + u * (-0.1898324465266773 + u * 0.04392862784794536))));
-    e + p
+    let mut e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+    let mut m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1.0;
+    }
+    let u = m - 1.0;
+    let (c0, c1, c2, c3) = (
+        0.0005394920249573734,
+        1.4462983444747157,
+        -0.7595145055376992,
+        0.43966727293611746,
+    );
+    e + ((c0 + c1 * u) + (u * u) * (c2 + c3 * u))
 }
 
 #[inline(always)]
 fn exp2(y: f64) -> f64 {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2^52: adding it rounds to an integer
     let y = y.clamp(-1000.0, 1000.0);
-    let k = y.floor();
+    let k = (y + ROUND) - ROUND;
     let f = y - k;
-    let p = 0.9999998957631356
-        + f * (0.6931546200033188
-            + f * (0.2401407700917158
-                + f * (0.05586328265952245
-                    + f * (0.008946214666062526 + f * 0.0018951072911098906))));
+    let (c0, c1, c2, c3) = (
+        0.9999244814555218,
+        0.6931210339915415,
+        0.2426400828327737,
+        0.05592203564728275,
+    );
+    let p = (c0 + c1 * f) + (f * f) * (c2 + c3 * f);
     p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
 }
 
@@ -367,5 +380,21 @@ impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
             }
         }
         (y, dy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn log2_and_exp2_are_good_to_a_step_factor() {
+        for i in 0..2000 {
+            let x = 10f64.powf(-20.0 + 40.0 * i as f64 / 2000.0);
+            assert!((super::log2(x) - x.log2()).abs() < 8e-4, "log2({x})");
+            let y = -60.0 + 120.0 * i as f64 / 2000.0;
+            assert!(
+                (super::exp2(y) / y.exp2() - 1.0).abs() < 1.1e-4,
+                "exp2({y})"
+            );
+        }
     }
 }
