@@ -20,6 +20,7 @@ pub mod ode;
 pub mod output;
 pub mod scenario;
 pub mod sim;
+pub mod study;
 pub mod units;
 pub mod vehicle;
 

@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use dicycle::output;
 use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
+use dicycle::study::{Study, sweep};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -70,6 +72,22 @@ enum Command {
         /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+    },
+    /// Run a study: every variant in parallel, streamed to DIR/variants.csv.
+    Sweep {
+        /// Study file (TOML).
+        study: PathBuf,
+        /// Write variants.csv (one row per variant, in order), study.json and summary.json here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Carry on an interrupted sweep in --out DIR (the study must be unchanged).
+        #[arg(long, requires = "out")]
+        resume: bool,
+        /// Override a study key (max_variants=…) or a base-scenario key (model=…, solver.rtol=…).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
     },
     /// The linear model's state-space form, eigenvalues and trim.
     Linearize {
@@ -175,6 +193,41 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 Format::Json => println!("{json:#}"),
                 Format::Csv => print!("{}", output::run_csv(&scenario, &run)),
                 Format::Table => print!("{}", output::run_table(&scenario, &run)),
+            }
+        }
+        Command::Sweep {
+            study,
+            out,
+            resume,
+            sets,
+            format,
+        } => {
+            let sets = sets
+                .iter()
+                .map(|s| split_assignment(s))
+                .collect::<Result<Vec<_>, _>>()?;
+            let study = Study::load(&study, &sets)?;
+            let progress = std::io::stderr().is_terminal();
+            let opts = sweep::Options {
+                out: out.as_deref(),
+                resume,
+                progress,
+            };
+            let started = std::time::Instant::now();
+            let summary = sweep::sweep(&study, &opts).map_err(|e| match e {
+                sweep::SweepError::Input(m) => Failure::Input(m),
+                sweep::SweepError::Io(m) => Failure::Run(m),
+            })?;
+            let json = summary.to_json();
+            if let Some(dir) = &out {
+                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+            }
+            match format {
+                Format::Json => println!("{json:#}"),
+                Format::Table | Format::Csv => print!(
+                    "{}",
+                    output::sweep_table(&study.name, &json, started.elapsed())
+                ),
             }
         }
         Command::Linearize { common, format } => {

@@ -118,8 +118,16 @@ pub struct MaxSpeed {
     pub t: f64,
 }
 
+/// The accelerations at t = 0+ (the force's first piece).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Start {
+    pub xddot: f64,
+    pub thetaddot: f64,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Run {
+    pub start: Start,
     pub end: End,
     pub max_speed: MaxSpeed,
     pub stats: Stats,
@@ -332,6 +340,10 @@ impl Setup {
         };
         let y = out.y;
         Ok(Run {
+            start: Start {
+                xddot: out.dydt0[1],
+                thetaddot: out.dydt0[3],
+            },
             end: End {
                 reason,
                 t: out.t,

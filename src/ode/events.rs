@@ -65,6 +65,8 @@ pub struct Outcome<const N: usize> {
     pub y: State<N>,
     /// dy/dt at `t`: exact at the end of the span, from the dense output at an event.
     pub dydt: State<N>,
+    /// dy/dt at the start, `f(t0, y0)`.
+    pub dydt0: State<N>,
     pub stop: Stop,
     pub stats: Stats,
 }
@@ -187,6 +189,7 @@ where
         }
     };
     refresh(&solver, &mut g_old);
+    let dydt0 = *solver.f();
     let wants_dense = observer.wants_dense();
     loop {
         solver.step(seg_end)?;
@@ -225,13 +228,13 @@ where
                 }
             }
             if let Some((tt, i)) = terminal {
-                let (y, _) = dense.eval(tt);
+                let (y, dydt) = dense.eval(tt);
                 observer.step(wants_dense.then_some(&dense), tt, &y);
-                let dydt = solver.rhs(tt, &y);
                 return Ok(Outcome {
                     t: tt,
                     y,
                     dydt,
+                    dydt0,
                     stop: Stop::Event(i),
                     stats: solver.stats(),
                 });
@@ -247,6 +250,7 @@ where
                     t: t1,
                     y: y1,
                     dydt: f1,
+                    dydt0,
                     stop: Stop::End,
                     stats: solver.stats(),
                 });

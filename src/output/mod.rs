@@ -8,8 +8,21 @@ use crate::sim::{Run, Sample};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
+/// Shortest round-trip text of a number, with an exponent only where plain digits
+/// would run long (1e300, 2.5e-9); plain otherwise (0.24, 200).
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-5..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Units of every numeric field of [`run_json`], by JSON path.
 pub const RUN_UNITS: &[(&str, &str)] = &[
+    ("start.xddot", "m/s^2"),
+    ("start.thetaddot", "rad/s^2"),
     ("end.t", "s"),
     ("end.x", "m"),
     ("end.xdot", "m/s"),
@@ -36,6 +49,7 @@ pub fn run_json(scenario: &Scenario, run: &Run) -> Value {
     let e = &run.end;
     json!({
         "model": scenario.model.name(),
+        "start": { "xddot": run.start.xddot, "thetaddot": run.start.thetaddot },
         "end": {
             "reason": e.reason.name(),
             "t": e.t, "x": e.x, "xdot": e.xdot, "theta": e.theta, "thetadot": e.thetadot,
@@ -227,4 +241,72 @@ pub fn linearize_table(scenario: &Scenario) -> String {
         num(&v["trim_acceleration_nonlinear"])
     );
     s
+}
+
+/// `sweep --format table`: counts, the best variant, boundaries, notes.
+pub fn sweep_table(name: &str, summary: &Value, elapsed: std::time::Duration) -> String {
+    let mut s = String::new();
+    let c = &summary["counts"];
+    let title = if name.is_empty() {
+        "study".to_string()
+    } else {
+        name.to_string()
+    };
+    let _ = writeln!(
+        s,
+        "{title}: {} variants, {} feasible, {} failed ({:.3} s)",
+        c["variants"],
+        c["feasible"],
+        c["failed"],
+        elapsed.as_secs_f64()
+    );
+    if let Some(rounds) = summary["rounds"].as_array().filter(|r| r.len() > 1) {
+        for (i, r) in rounds.iter().enumerate() {
+            let label = if i == 0 {
+                "grid".to_string()
+            } else {
+                format!("refine {i}")
+            };
+            let _ = writeln!(
+                s,
+                "  {label:<9} {} variants, best {}",
+                r["counts"]["variants"],
+                compact(&r["best"])
+            );
+        }
+    }
+    let _ = writeln!(s, "best      {}", compact(&summary["best"]));
+    for b in summary["boundaries"].as_array().into_iter().flatten() {
+        let seed = b["seed"]
+            .as_f64()
+            .map_or(String::new(), |v| format!(" (seed: {v})"));
+        let _ = writeln!(
+            s,
+            "boundary  {} = {} where {} changes{seed}",
+            b["key"].as_str().unwrap_or(""),
+            b["at"],
+            b["indicator"].as_str().unwrap_or("")
+        );
+    }
+    for n in summary["notes"].as_array().into_iter().flatten() {
+        let _ = writeln!(s, "note      {}", n.as_str().unwrap_or(""));
+    }
+    s
+}
+
+fn compact(v: &Value) -> String {
+    match v.as_object() {
+        None => "none feasible".into(),
+        Some(o) => o
+            .iter()
+            .filter(|(k, v)| !(k.as_str() == "error" && v.as_str() == Some("")))
+            .map(|(k, v)| {
+                format!(
+                    "{k}={}",
+                    v.as_str().map_or_else(|| v.to_string(), String::from)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(" "),
+    }
 }

@@ -1,0 +1,55 @@
+//! A 1,000,000-variant grid (1000 forces × 1000 initial tilts on the nonlinear model,
+//! handlebar rule, rtol 1e-6), streamed to CSV like `dicycle sweep --out`.
+//!
+//! cargo run --release --example million [-- OUT_DIR]
+
+use dicycle::study::{Study, sweep};
+use std::path::PathBuf;
+use std::time::Instant;
+
+const STUDY: &str = r#"
+name = "one million variants"
+max_variants = 1000000
+constraints = ["max_speed.v <= 20 km/h"]
+objective = "maximize end.x"
+
+[scenario]
+model = "nonlinear"
+stop.rule = "handlebar"
+input.beta = 0.01
+solver.rtol = 1e-6
+solver.atol = 1e-9
+
+[vary]
+"initial.theta" = { from = 0.0003, to = 0.3, step = 0.0003 }
+"input.force" = { from = 200, to = 349.85, step = 0.15 }
+"#;
+
+fn main() {
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("dicycle-million"));
+    let table = dicycle::scenario::parse_table(STUDY, "million").expect("valid TOML");
+    let study = Study::from_table(table, std::path::Path::new("."), &[]).expect("valid study");
+    assert_eq!(study.count(), 1_000_000);
+    let t = Instant::now();
+    let summary = sweep::sweep(
+        &study,
+        &sweep::Options {
+            out: Some(&out),
+            resume: false,
+            progress: true,
+        },
+    )
+    .expect("sweep runs");
+    let secs = t.elapsed().as_secs_f64();
+    println!(
+        "{} variants in {secs:.2} s ({:.2} µs per variant, {} threads) -> {}",
+        summary.counts().variants,
+        secs * 1e6 / summary.counts().variants as f64,
+        rayon::current_num_threads(),
+        out.join("variants.csv").display()
+    );
+    println!("best: {}", summary.to_json()["best"]);
+}
