@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use dicycle::output;
 use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
-use dicycle::study::{Study, sweep};
+use dicycle::study::{Study, optimize, sweep};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -86,6 +86,20 @@ enum Command {
         /// Override a study key (max_variants=…) or a base-scenario key (model=…, solver.rtol=…).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+    },
+    /// Search the study's numeric ranges continuously for the best feasible point,
+    /// starting from the grid's best.
+    Optimize {
+        /// Study file (TOML) with an objective and, usually, constraints.
+        study: PathBuf,
+        /// Override a study or base-scenario key, as for sweep.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Final mesh as a fraction of each variable's range.
+        #[arg(long, default_value_t = 1e-10)]
+        tol: f64,
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
@@ -228,6 +242,33 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                     "{}",
                     output::sweep_table(&study.name, &json, started.elapsed())
                 ),
+            }
+        }
+        Command::Optimize {
+            study,
+            sets,
+            tol,
+            format,
+        } => {
+            let sets = sets
+                .iter()
+                .map(|s| split_assignment(s))
+                .collect::<Result<Vec<_>, _>>()?;
+            let study = Study::load(&study, &sets)?;
+            if !(tol > 0.0 && tol < 1.0) {
+                return Err(Failure::Input(format!("--tol = {tol}: must be in (0, 1)")));
+            }
+            let settings = optimize::Settings {
+                tol,
+                ..Default::default()
+            };
+            let opt = optimize::optimize(&study, &settings)?;
+            let json = opt.to_json(&study);
+            match format {
+                Format::Json => println!("{json:#}"),
+                Format::Table | Format::Csv => {
+                    print!("{}", output::optimize_table(&study.name, &json))
+                }
             }
         }
         Command::Linearize { common, format } => {

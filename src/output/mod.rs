@@ -8,12 +8,11 @@ use crate::sim::{Run, Sample};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
-/// Shortest round-trip text of a number, with an exponent only where plain digits
-/// would run long (1e300, 2.5e-9); plain otherwise (0.24, 200).
+/// Shortest round-trip text of a number, as serde_json writes it (ryu), so that CSV
+/// and JSON show the same digits: 0.24, 200.0, 1e300.
 pub fn fmt_num(v: f64) -> String {
-    let a = v.abs();
-    if a != 0.0 && !(1e-5..1e16).contains(&a) {
-        format!("{v:e}")
+    if v.is_finite() {
+        ryu::Buffer::new().format_finite(v).to_string()
     } else {
         format!("{v}")
     }
@@ -309,4 +308,25 @@ fn compact(v: &Value) -> String {
             .collect::<Vec<_>>()
             .join(" "),
     }
+}
+
+/// `optimize --format table`.
+pub fn optimize_table(name: &str, v: &Value) -> String {
+    let mut s = String::new();
+    let title = if name.is_empty() { "study" } else { name };
+    let _ = writeln!(
+        s,
+        "{title}: pattern search, {} evaluations, converged: {}",
+        v["evaluations"], v["converged"]
+    );
+    let _ = writeln!(s, "grid best {}", compact(&v["grid_best"]));
+    let _ = writeln!(s, "optimum   {}", compact(&v["best"]));
+    let _ = writeln!(s, "gain      {} (objective units)", v["improvement"]);
+    for c in v["active_constraints"].as_array().into_iter().flatten() {
+        let _ = writeln!(s, "active    {}", c.as_str().unwrap_or(""));
+    }
+    for n in v["notes"].as_array().into_iter().flatten() {
+        let _ = writeln!(s, "note      {}", n.as_str().unwrap_or(""));
+    }
+    s
 }

@@ -10,6 +10,7 @@
 
 pub mod classify;
 pub mod grid;
+pub mod optimize;
 pub mod param;
 pub mod select;
 pub mod sweep;

@@ -1,0 +1,28 @@
+//! The seed's Table 5 iteration-1 sweep (273 variants) on all cores, at the peer's
+//! tolerances (rtol 1e-6, atol 1e-9) and at the study's own (rtol 1e-9).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dicycle::study::{Study, sweep};
+use std::path::Path;
+
+fn sweeps(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/table5-iteration1.toml");
+    let opts = sweep::Options {
+        out: None,
+        resume: false,
+        progress: false,
+    };
+    for (name, rtol, atol) in [("rtol1e-6", "1e-6", "1e-9"), ("rtol1e-9", "1e-9", "1e-12")] {
+        let sets = [
+            ("solver.rtol".to_string(), rtol.to_string()),
+            ("solver.atol".to_string(), atol.to_string()),
+        ];
+        let study = Study::load(&path, &sets).unwrap();
+        c.bench_function(&format!("table5 iteration 1, 273 variants, {name}"), |b| {
+            b.iter(|| sweep::sweep(&study, &opts).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, sweeps);
+criterion_main!(benches);
