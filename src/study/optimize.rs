@@ -162,8 +162,11 @@ fn apply(vars: &[Variable], x: &[f64], s: &mut Scenario) -> Result<(), String> {
     Ok(())
 }
 
-/// Starts the search from at most this many grid variants.
-const MAX_STARTS: usize = 8;
+/// The best feasible variants to start from, beside the ridge starts.
+const TOP_STARTS: usize = 8;
+/// Starts next to a fall-direction flip: the distance peaks there, in a sliver that a
+/// start elsewhere rarely reaches, so every flip gets a start, up to this many.
+const MAX_RIDGE_STARTS: usize = 64;
 /// The in-memory grid that picks the starts.
 const MAX_GRID: u64 = 2_000_000;
 
@@ -256,18 +259,22 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
         }
         out
     };
-    let ridge = ranked.iter().copied().filter(|&k| {
+    // Feasible variants with a neighbour that falls the other way, and that neighbour.
+    let ridge = ranked.iter().copied().filter_map(|k| {
         neighbours(k)
-            .iter()
-            .any(|&m| grid[m as usize].1.is_some() && grid[m as usize].1 != grid[k as usize].1)
+            .into_iter()
+            .find(|&m| grid[m as usize].1.is_some() && grid[m as usize].1 != grid[k as usize].1)
+            .map(|m| (k, Some(m)))
     });
-    let mut starts: Vec<u64> = vec![best_k];
-    for k in ridge
-        .take(MAX_STARTS)
-        .chain(ranked.iter().copied().take(MAX_STARTS))
+    let mut starts: Vec<(u64, Option<u64>)> = vec![(best_k, None)];
+    for (k, m) in ranked
+        .iter()
+        .map(|&k| (k, None))
+        .take(TOP_STARTS)
+        .chain(ridge.take(MAX_RIDGE_STARTS))
     {
-        if starts.len() < MAX_STARTS && !starts.contains(&k) {
-            starts.push(k);
+        if !starts.contains(&(k, m)) {
+            starts.push((k, m));
         }
     }
     let mut best_idx = vec![0; n_axes];
@@ -276,7 +283,7 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
     let vars = variables(study, &best_idx, &mut notes)?;
     let searches: Vec<Option<Search>> = starts
         .par_iter()
-        .map(|&k| search(study, &vars, k, settings))
+        .map(|&(k, m)| search(study, &vars, k, m, settings))
         .collect();
     let evaluations: u64 = count
         + searches
@@ -294,7 +301,7 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
     );
     if starts.len() > 1 {
         notes.push(format!(
-            "searched from {} starts (the grid best, the best feasible neighbours of a fall-direction flip, where the distance ridge lies, and the next best variants); the best result is reported",
+            "searched from {} starts (the grid best, the next best variants, and every feasible neighbour of a fall-direction flip, where the distance ridge lies); the best result is reported",
             starts.len()
         ));
     }
@@ -333,7 +340,18 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
 }
 
 /// One pattern search from grid variant `k`; None when that variant is not feasible.
-fn search(study: &Study, template: &[Variable], k: u64, settings: &Settings) -> Option<Search> {
+/// One pattern search from grid variant `k`; None when that variant is not feasible.
+/// With `toward`, a neighbour that falls the other way, the search first walks from `k`
+/// to the ridge between them (bisecting on the fall direction), then back to the last
+/// feasible point (bisecting on feasibility), and starts there: on the speed limit,
+/// next to the ridge, where the best points lie.
+fn search(
+    study: &Study,
+    template: &[Variable],
+    k: u64,
+    toward: Option<u64>,
+    settings: &Settings,
+) -> Option<Search> {
     let objective = study.objective?;
     let mut idx = vec![0; study.axes.len()];
     study.indices(k, &mut idx);
@@ -384,7 +402,64 @@ fn search(study: &Study, template: &[Variable], k: u64, settings: &Settings) -> 
             score,
         })
     };
-    let start = eval(&x0)?;
+    let x_of = |idx: &[usize]| -> Vec<f64> {
+        vars.iter()
+            .map(|v| match &v.kind {
+                Kind::Param(p) => study
+                    .axes
+                    .iter()
+                    .zip(idx)
+                    .find(|(a, _)| a.target == Target::Param(*p))
+                    .map(|(a, &i)| a.values[i])
+                    .unwrap_or(0.0),
+                Kind::LeanSum { .. } => {
+                    let s = study.variant_at(idx).unwrap_or_else(|_| base.clone());
+                    s.initial.theta + s.input.beta
+                }
+            })
+            .collect()
+    };
+    let mut start = eval(&x0)?;
+    if let Some(m) = toward {
+        let mut midx = vec![0; study.axes.len()];
+        study.indices(m, &mut midx);
+        let xm = x_of(&midx);
+        let at =
+            |t: f64| -> Vec<f64> { x0.iter().zip(&xm).map(|(a, b)| a + t * (b - a)).collect() };
+        let backward = |t: f64| -> Option<bool> {
+            evaluations.set(evaluations.get() + 1);
+            let mut s = base.clone();
+            apply(&vars, &at(t), &mut s).ok()?;
+            s.validate().ok()?;
+            Some(s.setup().run().ok()?.end.reason == crate::sim::EndReason::FellBackward)
+        };
+        // The last t in [lo, hi) for which `holds` (true at lo, false at hi).
+        let bisect = |holds: &dyn Fn(f64) -> bool, mut lo: f64, mut hi: f64| {
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if holds(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let side = backward(0.0)?;
+        if xm != x0 && backward(1.0).is_some_and(|b| b != side) {
+            let ridge = bisect(&|t| backward(t) == Some(side), 0.0, 1.0);
+            let edge = if eval(&at(ridge)).is_some() {
+                ridge
+            } else {
+                bisect(&|t| eval(&at(t)).is_some(), 0.0, ridge)
+            };
+            if let Some(p) = eval(&at(edge))
+                && p.score > start.score
+            {
+                start = p;
+            }
+        }
+    }
     let n = vars.len();
     let mut dirs: Vec<Vec<f64>> = Vec::new();
     for i in 0..n {
