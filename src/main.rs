@@ -136,6 +136,14 @@ fn resolve(common: &ScenarioArgs, flags: &[(&str, &Option<String>)]) -> Result<S
     Ok(Scenario::resolve(common.scenario.as_deref(), &sets)?)
 }
 
+fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
+    let sets = sets
+        .iter()
+        .map(|s| split_assignment(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Study::load(path, &sets)?)
+}
+
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {
     if dir.exists() && !dir.is_dir() {
         return Err(Failure::Input(format!(
@@ -216,11 +224,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             sets,
             format,
         } => {
-            let sets = sets
-                .iter()
-                .map(|s| split_assignment(s))
-                .collect::<Result<Vec<_>, _>>()?;
-            let study = Study::load(&study, &sets)?;
+            let study = load_study(&study, &sets)?;
             let progress = std::io::stderr().is_terminal();
             let opts = sweep::Options {
                 out: out.as_deref(),
@@ -250,11 +254,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             tol,
             format,
         } => {
-            let sets = sets
-                .iter()
-                .map(|s| split_assignment(s))
-                .collect::<Result<Vec<_>, _>>()?;
-            let study = Study::load(&study, &sets)?;
+            let study = load_study(&study, &sets)?;
             if !(tol > 0.0 && tol < 1.0) {
                 return Err(Failure::Input(format!("--tol = {tol}: must be in (0, 1)")));
             }

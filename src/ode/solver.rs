@@ -153,22 +153,10 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
             }
             self.k[0] = self.f;
             for s in 1..ns {
-                let mut ys = self.y;
-                for j in 0..s {
-                    let a = tab.a[s][j];
-                    if a != 0.0 {
-                        ys.axpy(h * a, &self.k[j], 1.0);
-                    }
-                }
+                let ys = combine(&self.y, h, &tab.a[s], &self.k, s);
                 self.k[s] = self.eval(self.t + tab.c[s] * h, &ys);
             }
-            let mut y_new = self.y;
-            for j in 0..ns {
-                let b = tab.b[j];
-                if b != 0.0 {
-                    y_new.axpy(h * b, &self.k[j], 1.0);
-                }
-            }
+            let y_new = combine(&self.y, h, &tab.b, &self.k, ns);
             let t_new = if landing { t_bound } else { self.t + h };
             self.k[ns] = self.eval(t_new, &y_new);
 
@@ -258,13 +246,7 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
         if !self.extras_ready {
             let (tab, h) = (&R::TABLEAU, self.h_done);
             for s in tab.n_step + 1..S {
-                let mut ys = self.y_old;
-                for j in 0..s {
-                    let a = tab.a[s][j];
-                    if a != 0.0 {
-                        ys.axpy(h * a, &self.k[j], 1.0);
-                    }
-                }
+                let ys = combine(&self.y_old, h, &tab.a[s], &self.k, s);
                 self.k[s] = self.eval(self.t_old + tab.c[s] * h, &ys);
             }
             self.extras_ready = true;
@@ -305,6 +287,24 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
     pub fn rhs(&mut self, t: f64, y: &State<N>) -> State<N> {
         self.eval(t, y)
     }
+}
+
+/// `y + h·Σ_{j<upto} w[j]·k[j]`; zero weights fold away (the tableau is a constant).
+#[inline(always)]
+fn combine<const N: usize, const S: usize>(
+    y: &State<N>,
+    h: f64,
+    w: &[f64; S],
+    k: &[State<N>; S],
+    upto: usize,
+) -> State<N> {
+    let mut out = *y;
+    for j in 0..upto {
+        if w[j] != 0.0 {
+            out.axpy(h * w[j], &k[j], 1.0);
+        }
+    }
+    out
 }
 
 /// Hairer's starting value of the PI controller's memory, err_old = 1e-4.

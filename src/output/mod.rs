@@ -200,30 +200,22 @@ pub fn linearize_table(scenario: &Scenario) -> String {
         "constants   A = {} kg, B = {} kg*m, C = {} kg*m^2",
         k["A"], k["B"], k["C"]
     );
-    let _ = writeln!(s, "A =");
-    for r in v["A"].as_array().into_iter().flatten() {
-        let _ = writeln!(
-            s,
-            "  {}",
+    let rows = |m: &Value| -> String {
+        let row = |r: &Value| {
             r.as_array()
                 .into_iter()
                 .flatten()
                 .map(|x| format!("{:>14.8}", num(x)))
                 .collect::<String>()
-        );
-    }
-    let _ = writeln!(s, "B =            F           beta");
-    for r in v["B"].as_array().into_iter().flatten() {
-        let _ = writeln!(
-            s,
-            "  {}",
-            r.as_array()
-                .into_iter()
-                .flatten()
-                .map(|x| format!("{:>14.8}", num(x)))
-                .collect::<String>()
-        );
-    }
+        };
+        m.as_array()
+            .into_iter()
+            .flatten()
+            .map(|r| format!("  {}\n", row(r)))
+            .collect()
+    };
+    let _ = write!(s, "A =\n{}", rows(&v["A"]));
+    let _ = write!(s, "B =            F           beta\n{}", rows(&v["B"]));
     let ev: Vec<String> = v["eigenvalues"]
         .as_array()
         .into_iter()
