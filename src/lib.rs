@@ -14,6 +14,7 @@
 //!
 //! The `dicycle` binary is a thin clap layer over these.
 
+pub mod control;
 pub mod input;
 pub mod model;
 pub mod ode;

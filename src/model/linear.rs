@@ -14,11 +14,12 @@ use nalgebra::{Complex, SMatrix, SVector};
 
 #[derive(Debug, Clone, Copy)]
 pub struct Linear {
-    /// ẍ = fx·F − gx·φ, θ̈ = gt·φ − ft·F.
+    /// ẍ = fx·F − gx·φ − ft·τ, θ̈ = gt·φ − ft·F + tt·τ.
     fx: f64,
     gx: f64,
     ft: f64,
     gt: f64,
+    tt: f64,
     beta: f64,
 }
 
@@ -30,6 +31,7 @@ impl Linear {
             gx: k.b * k.b * p.g / d,
             ft: k.b / d,
             gt: k.a * k.b * p.g / d,
+            tt: k.a / d,
             beta: p.beta,
         }
     }
@@ -37,11 +39,11 @@ impl Linear {
 
 impl Accel for Linear {
     #[inline]
-    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
+    fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64) {
         let phi = y[2] + self.beta;
         (
-            self.fx * force - self.gx * phi,
-            self.gt * phi - self.ft * force,
+            self.fx * force - self.gx * phi - self.ft * torque,
+            self.gt * phi - self.ft * force + self.tt * torque,
         )
     }
 }

@@ -79,9 +79,14 @@ impl<'f, M> Driven<'f, M> {
     }
 }
 
-/// The acceleration law of one model: `(y, F) -> (ẍ, θ̈)`.
+/// The acceleration law of one model: `(y, F, τ) -> (ẍ, θ̈)`, for a generalised force
+/// F on x and a torque τ on θ (a push at the rider's centre of mass gives both).
 pub trait Accel {
-    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64);
+    fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64);
+    #[inline]
+    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
+        self.accel_q(y, force, 0.0)
+    }
 }
 
 impl<M: Accel> System<4> for Driven<'_, M> {
