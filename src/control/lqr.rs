@@ -144,7 +144,10 @@ pub fn design(a: &M4, b: &V4, q: &M4, r: f64) -> Result<Lqr, LqrError> {
     }
     let eig = SymmetricEigen::new(0.5 * (q + q.transpose()));
     let min_eig = eig.eigenvalues.min();
-    if !(min_eig >= -1e-12 * eig.eigenvalues.amax().max(1.0)) || !q.iter().all(|v| v.is_finite()) {
+    if !q.iter().all(|v| v.is_finite())
+        || min_eig.is_nan()
+        || min_eig < -1e-12 * eig.eigenvalues.amax().max(1.0)
+    {
         return Err(LqrError::QNotPsd {
             q: q.diagonal().iter().copied().collect(),
             min_eig,
@@ -210,7 +213,7 @@ pub fn design(a: &M4, b: &V4, q: &M4, r: f64) -> Result<Lqr, LqrError> {
     let res = residual(a, b, q, r, &p);
     let k: V4 = (p * b) / r;
     let poles = sorted((a - b * k.transpose()).complex_eigenvalues().into());
-    if !(res <= 1e-9) || poles.iter().any(|z| z.re >= 0.0) {
+    if res.is_nan() || res > 1e-9 || poles.iter().any(|z| z.re >= 0.0) {
         return Err(LqrError::NoConvergence(res));
     }
     Ok(Lqr {
