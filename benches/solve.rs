@@ -65,7 +65,7 @@ fn solves(c: &mut Criterion) {
         ),
     ];
     for (name, model, rtol, atol, method) in cases {
-        let setup = seed_case(model, rtol, atol, method).setup();
+        let setup = seed_case(model, rtol, atol, method).setup().unwrap();
         let run = setup.run().unwrap();
         eprintln!(
             "{name}: {} rhs evaluations, {} steps, {} rejected",
@@ -77,6 +77,7 @@ fn solves(c: &mut Criterion) {
     }
     let p = seed_case(ModelKind::Nonlinear, 1e-6, 1e-9, Method::Dp5)
         .setup()
+        .unwrap()
         .planar;
     let m = Nonlinear::new(&p);
     let y = State::<4>::new(1.0, 2.0, 0.3, -0.4);

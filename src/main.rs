@@ -67,6 +67,12 @@ enum Command {
         /// Absolute tolerance [default: 1e-12].
         #[arg(long, allow_hyphen_values = true)]
         atol: Option<String>,
+        /// none | lqr: close the loop with the LQR balance and speed controller.
+        #[arg(long)]
+        controller: Option<String>,
+        /// The rider's speed command for the controller, m/s or with a unit (15km/h).
+        #[arg(long = "target-speed", allow_hyphen_values = true)]
+        target_speed: Option<String>,
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
         /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
@@ -103,6 +109,11 @@ enum Command {
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
+    /// The balance and speed controller: design, push limit, robustness.
+    Control {
+        #[command(subcommand)]
+        action: ControlCmd,
+    },
     /// The linear model's state-space form, eigenvalues and trim.
     Linearize {
         #[command(flatten)]
@@ -110,6 +121,164 @@ enum Command {
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
+}
+
+#[derive(Subcommand)]
+enum ControlCmd {
+    /// LQR gains K (F = -K·e), the Riccati solution P and the closed-loop poles.
+    Design {
+        #[command(flatten)]
+        common: ScenarioArgs,
+        /// Diagonal of Q for e = [x, xdot, theta, thetadot] [default: 1,1,10,1].
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+        /// R [default: 0.01].
+        #[arg(long, allow_hyphen_values = true)]
+        r: Option<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+    },
+    /// The largest push (0.2 s at t = 5 s by default) the controlled rider survives, by bisection.
+    PushLimit {
+        #[command(flatten)]
+        common: ScenarioArgs,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+    },
+    /// Monte Carlo over riders (mass 40-120 kg, L_G 0.8-1.2 m, lean ±0.1 rad) on fixed gains.
+    Robustness {
+        #[command(flatten)]
+        common: ScenarioArgs,
+        #[arg(long, default_value_t = 1000)]
+        samples: u64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write robustness.csv (every sample) and summary.json here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
+    },
+}
+
+/// The controlled cruise the control commands start from: LQR, 4 m/s, settled.
+const CRUISE: [(&str, &str); 6] = [
+    ("control.kind", "lqr"),
+    ("control.target_speed", "4"),
+    ("initial.xdot", "4"),
+    ("initial.theta", "-5deg"),
+    ("stop.rule", "handlebar"),
+    ("stop.t_end", "30"),
+];
+
+fn control_scenario(common: &ScenarioArgs, extra: &[(&str, &str)]) -> Result<Scenario, Failure> {
+    let mut sets: Vec<(String, String)> = CRUISE
+        .iter()
+        .chain(extra)
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    if let Some(b) = &common.beta {
+        sets.push(("input.beta".into(), b.clone()));
+    }
+    for s in &common.sets {
+        sets.push(split_assignment(s)?);
+    }
+    // A scenario file replaces the cruise defaults.
+    if common.scenario.is_some() {
+        sets.retain(|(k, _)| !CRUISE.iter().chain(extra).any(|(c, _)| c == k));
+        for s in &common.sets {
+            sets.push(split_assignment(s)?);
+        }
+        sets.dedup();
+    }
+    Ok(Scenario::resolve(common.scenario.as_deref(), &sets)?)
+}
+
+fn control(action: ControlCmd) -> Result<(), Failure> {
+    use dicycle::control::study as cs;
+    match action {
+        ControlCmd::Design {
+            common,
+            q,
+            r,
+            format,
+        } => {
+            let mut extra = vec![];
+            let qs;
+            if let Some(q) = &q {
+                qs = format!("[{q}]");
+                extra.push(("control.q", qs.as_str()));
+            }
+            if let Some(r) = &r {
+                extra.push(("control.r", r.as_str()));
+            }
+            let scenario = control_scenario(&common, &extra)?;
+            let json = output::control_design_json(&scenario)
+                .map_err(|e| Failure::Input(e.to_string()))?;
+            match format {
+                Format::Json => println!("{json:#}"),
+                _ => print!("{}", output::control_design_table(&json)),
+            }
+        }
+        ControlCmd::PushLimit { common, format } => {
+            let scenario = control_scenario(
+                &common,
+                &[
+                    ("input.push", "{ force = 200.0, t0 = 5.0, duration = 0.2 }"),
+                    ("stop.t_end", "15"),
+                ],
+            )?;
+            let limit = cs::push_limit(&scenario)?;
+            let json = serde_json::json!({
+                "push_limit": limit,
+                "units": {"push_limit.force": "N", "push_limit.t0": "s", "push_limit.duration": "s"},
+                "version": dicycle::VERSION,
+            });
+            match format {
+                Format::Json => println!("{json:#}"),
+                _ => println!(
+                    "largest push survived: {:.6} N for {} s at t = {} s; 10% more falls: {}",
+                    limit.force, limit.duration, limit.t0, limit.falls_at_110_percent
+                ),
+            }
+        }
+        ControlCmd::Robustness {
+            common,
+            samples,
+            seed,
+            out,
+            format,
+        } => {
+            if samples == 0 {
+                return Err(Failure::Input("--samples = 0: must be at least 1".into()));
+            }
+            let scenario = control_scenario(&common, &[("control.design_vehicle", "{}")])?;
+            if let Some(dir) = &out {
+                prepare_dir(dir)?;
+            }
+            let (summary, rows) = cs::robustness(&scenario, samples, seed);
+            let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
+            if let Some(dir) = &out {
+                write(&dir.join("robustness.csv"), &cs::sample_csv(&rows))?;
+                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+            }
+            match format {
+                Format::Json => println!("{json:#}"),
+                _ => println!(
+                    "{} of {} riders passed ({:.2} %), seed {}; worst: {}",
+                    summary.passed,
+                    summary.samples,
+                    100.0 * summary.pass_fraction,
+                    seed,
+                    summary.worst.map_or("none".into(), |w| format!(
+                        "#{} mass {:.1} kg, L_G {:.3} m, lean0 {:+.4} rad: stayed up {}, max speed {:.4} m/s, max lean {:.4} rad",
+                        w.index, w.user_mass, w.com_distance, w.lean0, w.stayed_up, w.max_speed, w.max_lean
+                    ))
+                ),
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Bad input (exit 2) or a failure while running (exit 1).
@@ -175,6 +344,8 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             t_end,
             rtol,
             atol,
+            controller,
+            target_speed,
             format,
             out,
         } => {
@@ -186,12 +357,14 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 ("stop.t_end", &t_end),
                 ("solver.rtol", &rtol),
                 ("solver.atol", &atol),
+                ("control.kind", &controller),
+                ("control.target_speed", &target_speed),
             ];
             let scenario = resolve(&common, &flags)?;
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
             }
-            let setup = scenario.setup();
+            let setup = scenario.setup()?;
             let fail =
                 |e: dicycle::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
             let (run, samples) = match &out {
@@ -271,6 +444,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
         }
+        Command::Control { action } => control(action)?,
         Command::Linearize { common, format } => {
             let scenario = resolve(&common, &[])?;
             match format {

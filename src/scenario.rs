@@ -7,8 +7,11 @@
 //! Keys are the stable names that `--set`, studies and the JSON output share, e.g.
 //! `input.force`, `vehicle.user_mass`, `stop.rule`. The schema is in `docs/scenarios.md`.
 
+use crate::control::closed_loop::{Controller, Reference};
+use crate::control::{SPEED_LIMIT, lqr};
 use crate::input::Force;
-use crate::model::{ModelKind, Planar};
+use crate::model::linear::StateSpace;
+use crate::model::{ModelKind, Planar, Push};
 use crate::ode::{Options, State};
 use crate::sim::{Method, Setup, StopRule};
 use crate::units::{self, Dim};
@@ -29,6 +32,53 @@ pub struct Scenario {
     pub stop: StopCfg,
     pub solver: SolverCfg,
     pub output: OutputCfg,
+    pub control: ControlCfg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlKind {
+    /// Open loop: the thrust is `input.force` alone (the seed's runs).
+    #[default]
+    None,
+    /// LQR balance and speed control (docs/control.md).
+    Lqr,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlCfg {
+    pub kind: ControlKind,
+    /// Diagonal of Q for e = [x, ẋ, θ, θ̇] − reference.
+    pub q: [f64; 4],
+    pub r: f64,
+    /// The rider's command [m/s], reached at `rate_limit`.
+    #[serde(deserialize_with = "units::speed")]
+    pub target_speed: f64,
+    #[serde(deserialize_with = "units::acceleration")]
+    pub rate_limit: f64,
+    /// Actuator limit on |F| [N].
+    #[serde(deserialize_with = "units::force")]
+    pub force_limit: f64,
+    /// The vehicle the gains and feed-forward are designed for, when it is not the one
+    /// simulated (a heavier rider on gains designed for 61 kg). Missing keys take the
+    /// defaults.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_vehicle: Option<Vehicle>,
+}
+
+impl Default for ControlCfg {
+    fn default() -> Self {
+        ControlCfg {
+            kind: ControlKind::None,
+            q: [1.0, 1.0, 10.0, 1.0],
+            r: 0.01,
+            target_speed: 0.0,
+            rate_limit: 0.5,
+            force_limit: 400.0,
+            design_vehicle: None,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +90,9 @@ pub struct InputCfg {
     /// β, the user's lean relative to the transporter [rad].
     #[serde(deserialize_with = "units::angle")]
     pub beta: f64,
+    /// A horizontal push at the rider's centre of mass.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub push: Option<Push>,
 }
 
 impl Default for InputCfg {
@@ -47,6 +100,7 @@ impl Default for InputCfg {
         InputCfg {
             force: Force::default(),
             beta: 5f64.to_radians(),
+            push: None,
         }
     }
 }
@@ -376,6 +430,70 @@ impl Scenario {
         if !(atol > 0.0 && atol <= 1.0) {
             return Err(ScenarioError::range("solver.atol", atol, "in (0, 1]"));
         }
+        if let Some(p) = self.input.push {
+            if !p.force.is_finite() {
+                return Err(ScenarioError::range("input.push.force", p.force, FIN));
+            }
+            if !(p.t0.is_finite() && p.t0 >= 0.0) {
+                return Err(ScenarioError::range(
+                    "input.push.t0",
+                    p.t0,
+                    "non-negative and finite, in s",
+                ));
+            }
+            if !(p.duration.is_finite() && p.duration > 0.0) {
+                return Err(ScenarioError::range(
+                    "input.push.duration",
+                    p.duration,
+                    "positive and finite, in s",
+                ));
+            }
+        }
+        let c = &self.control;
+        if let Some(v) = &c.design_vehicle {
+            v.validate().map_err(|e| {
+                ScenarioError::range(
+                    &format!("control.design_vehicle.{}", e.field),
+                    e.value,
+                    e.allowed,
+                )
+            })?;
+        }
+        if let Some(q) = c.q.iter().find(|q| !(q.is_finite() && **q >= 0.0)) {
+            return Err(ScenarioError::range(
+                "control.q",
+                *q,
+                "non-negative and finite in every entry (Q = diag(q) positive semi-definite)",
+            ));
+        }
+        if !(c.r.is_finite() && c.r > 0.0) {
+            return Err(ScenarioError::range(
+                "control.r",
+                c.r,
+                "positive and finite (R > 0)",
+            ));
+        }
+        if !(c.force_limit.is_finite() && c.force_limit > 0.0) {
+            return Err(ScenarioError::range(
+                "control.force_limit",
+                c.force_limit,
+                "positive and finite, in N",
+            ));
+        }
+        if !(c.rate_limit.is_finite() && c.rate_limit > 0.0) {
+            return Err(ScenarioError::range(
+                "control.rate_limit",
+                c.rate_limit,
+                "positive and finite, in m/s^2",
+            ));
+        }
+        if !(c.target_speed.is_finite() && c.target_speed.abs() <= SPEED_LIMIT) {
+            return Err(ScenarioError::range(
+                "control.target_speed",
+                c.target_speed,
+                "at most 20 km/h (5.5556 m/s) in magnitude",
+            ));
+        }
         let dt = self.output.dt;
         if !(dt.is_finite() && dt > 0.0 && t_end / dt <= 1e7) {
             return Err(ScenarioError::range(
@@ -387,14 +505,19 @@ impl Scenario {
         Ok(())
     }
 
-    /// The solve this scenario describes (assumes [`Scenario::validate`] passed).
-    pub fn setup(&self) -> Setup {
+    /// The solve this scenario describes (assumes [`Scenario::validate`] passed). With
+    /// `control.kind = "lqr"` this designs the gains (which can fail: an unstabilisable
+    /// vehicle, an undetectable Q) and runs the reference governor.
+    pub fn setup(&self) -> Result<Setup, ScenarioError> {
         let i = &self.initial;
         let mut corners = self.input.force.corners();
-        corners.sort_by(f64::total_cmp);
-        Setup {
+        if let Some(p) = self.input.push {
+            corners.extend([p.t0, p.t0 + p.duration]);
+        }
+        let planar = Planar::new(&self.vehicle, self.input.beta);
+        let mut setup = Setup {
             model: self.model,
-            planar: Planar::new(&self.vehicle, self.input.beta),
+            planar,
             force: self.input.force.clone(),
             corners,
             y0: State::<4>::new(i.x, i.xdot, i.theta, i.thetadot),
@@ -407,6 +530,55 @@ impl Scenario {
                 ..Options::default()
             },
             method: self.solver.method,
+            com_distance: self.vehicle.com_distance,
+            push: self.input.push,
+            control: None,
+        };
+        if self.control.kind == ControlKind::Lqr {
+            let c = &self.control;
+            let design_planar = Planar::new(
+                c.design_vehicle.as_ref().unwrap_or(&self.vehicle),
+                self.input.beta,
+            );
+            let ss = StateSpace::new(&design_planar);
+            let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
+            let design =
+                lqr::design(&ss.a, &ss.b.column(0).into_owned(), &q, c.r).map_err(|e| {
+                    ScenarioError::Field {
+                        key: "control".into(),
+                        msg: e.to_string(),
+                    }
+                })?;
+            let reference = Reference {
+                x0: i.x,
+                v0: i.xdot,
+                v_target: c.target_speed,
+                rate: c.rate_limit,
+            };
+            let ctrl = Controller {
+                k: design.k,
+                reference,
+                force_limit: c.force_limit,
+                mass: design_planar.k.a,
+                g: planar.g,
+                beta: planar.beta,
+                nonlinear: self.model == ModelKind::Nonlinear,
+            };
+            setup.control = Some(ctrl);
+            let governed = crate::control::govern(&setup);
+            if let Some(ctrl) = setup.control.as_mut() {
+                ctrl.reference.v_target = governed;
+            }
+            setup.corners.push(reference_corner(&setup));
         }
+        setup.corners.sort_by(f64::total_cmp);
+        Ok(setup)
     }
+}
+
+fn reference_corner(setup: &Setup) -> f64 {
+    setup
+        .control
+        .as_ref()
+        .map_or(0.0, |c| c.reference.ramp_end())
 }

@@ -5,10 +5,11 @@
 //!       └─ MaxSpeed observer: |ẋ| at step ends, restarts and ẍ = 0 roots ─▶ Run
 //! ```
 
+use crate::control::closed_loop::Controller;
 use crate::input::Force;
 use crate::model::linear::Linear;
 use crate::model::nonlinear::Nonlinear;
-use crate::model::{Accel, Driven, ModelKind, Planar};
+use crate::model::{Accel, Driven, ModelKind, Planar, Push};
 use crate::ode::{
     self, Dense, Direction, EventSpec, Events, Observer, Options, SolveError, State, Stats, Stop,
 };
@@ -79,6 +80,10 @@ pub struct Setup {
     pub x_max: Option<f64>,
     pub opts: Options,
     pub method: Method,
+    /// L_G, for the push torque.
+    pub com_distance: f64,
+    pub push: Option<Push>,
+    pub control: Option<Controller>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -125,12 +130,28 @@ pub struct Start {
     pub thetaddot: f64,
 }
 
+/// What a controlled run adds (docs/control.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClosedLoop {
+    /// max |F| of the motor [N], over step ends and saturation events.
+    pub max_force: f64,
+    /// max |θ + β| [rad], exact (θ̇ = 0 roots between steps).
+    pub max_lean: f64,
+    /// Time the motor force sat at its limit [s], from located saturation events.
+    pub saturated_time: f64,
+    /// Reached the end of the run without falling.
+    pub stayed_up: bool,
+    /// The target the reference governor settled on [m/s] (≤ control.target_speed).
+    pub governed_speed: f64,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Run {
     pub start: Start,
     pub end: End,
     pub max_speed: MaxSpeed,
     pub stats: Stats,
+    pub closed_loop: Option<ClosedLoop>,
 }
 
 /// One output sample of the trajectory.
@@ -138,72 +159,115 @@ pub struct Run {
 pub struct Sample {
     pub t: f64,
     pub y: State<4>,
+    /// Thrust plus motor force [N].
     pub force: f64,
 }
 
-const FALL_FORWARD: usize = 0;
-const FALL_BACKWARD: usize = 1;
-const PEAK: usize = 2;
-const X_MAX: usize = 3;
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ev {
+    FallForward,
+    FallBackward,
+    /// ẍ = 0: a speed extremum.
+    Peak,
+    /// θ̇ = 0: a lean extremum.
+    Lean,
+    /// The unsaturated motor force crosses ±limit.
+    SatHigh,
+    SatLow,
+    XMax,
+}
 
-struct RunEvents {
-    specs: [EventSpec; 4],
+struct RunEvents<'a> {
+    specs: [EventSpec; 7],
+    kinds: [Ev; 7],
     count: usize,
     /// Added to θ before comparing with ±π/2: 0 for `theta`, β for `handlebar`.
     offset: f64,
     x_max: f64,
+    control: Option<&'a Controller>,
 }
 
-impl RunEvents {
-    fn new(setup: &Setup) -> Self {
-        let term = |direction| EventSpec {
+impl<'a> RunEvents<'a> {
+    fn new(setup: &'a Setup) -> Self {
+        let spec = |direction, terminal| EventSpec {
             direction,
-            terminal: true,
+            terminal,
         };
+        // Filled in place: building a solve allocates nothing.
+        let mut specs = [spec(Direction::Either, false); 7];
+        let mut kinds = [Ev::Peak; 7];
+        let mut count = 0;
+        let mut add = |k: Ev, sp: EventSpec| {
+            specs[count] = sp;
+            kinds[count] = k;
+            count += 1;
+        };
+        add(Ev::FallForward, spec(Direction::Rising, true));
+        add(Ev::FallBackward, spec(Direction::Falling, true));
+        add(Ev::Peak, spec(Direction::Either, false));
+        if setup.control.is_some() {
+            add(Ev::Lean, spec(Direction::Either, false));
+            add(Ev::SatHigh, spec(Direction::Either, false));
+            add(Ev::SatLow, spec(Direction::Either, false));
+        }
+        if setup.x_max.is_some() {
+            add(Ev::XMax, spec(Direction::Rising, true));
+        }
         RunEvents {
-            specs: [
-                term(Direction::Rising),
-                term(Direction::Falling),
-                EventSpec {
-                    direction: Direction::Either,
-                    terminal: false,
-                },
-                term(Direction::Rising),
-            ],
-            count: if setup.x_max.is_some() {
-                X_MAX + 1
-            } else {
-                X_MAX
-            },
+            specs,
+            kinds,
+            count,
             offset: match setup.stop {
                 StopRule::Theta => 0.0,
                 StopRule::Handlebar => setup.planar.beta,
             },
             x_max: setup.x_max.unwrap_or(f64::INFINITY),
+            control: setup.control.as_ref(),
         }
     }
 }
 
-impl Events<4> for RunEvents {
+impl Events<4> for RunEvents<'_> {
     fn specs(&self) -> &[EventSpec] {
         &self.specs[..self.count]
     }
     #[inline]
-    fn value(&self, i: usize, _t: f64, y: &State<4>, dydt: &State<4>) -> f64 {
-        match i {
-            FALL_FORWARD => y[2] + self.offset - FRAC_PI_2,
-            FALL_BACKWARD => y[2] + self.offset + FRAC_PI_2,
-            PEAK => dydt[1],
-            _ => y[0] - self.x_max,
+    fn value(&self, i: usize, t: f64, y: &State<4>, dydt: &State<4>) -> f64 {
+        match self.kinds[i] {
+            Ev::FallForward => y[2] + self.offset - FRAC_PI_2,
+            Ev::FallBackward => y[2] + self.offset + FRAC_PI_2,
+            Ev::Peak => dydt[1],
+            Ev::Lean => y[3],
+            Ev::SatHigh | Ev::SatLow => {
+                let c = self
+                    .control
+                    .expect("saturation events come with a controller");
+                let raw = c.raw(t, y, c.reference.ramping_at(t));
+                if self.kinds[i] == Ev::SatHigh {
+                    raw - c.force_limit
+                } else {
+                    raw + c.force_limit
+                }
+            }
+            Ev::XMax => y[0] - self.x_max,
         }
     }
 }
 
-/// Tracks max |ẋ|: between step ends ẋ is monotone unless ẍ = 0 inside, and those
-/// roots arrive as `PEAK` events, so the candidates cover the whole trajectory.
+/// Tracks max |ẋ| (between step ends ẋ is monotone unless ẍ = 0 inside, and those roots
+/// arrive as `Peak` events, so the candidates cover the whole trajectory) and, for a
+/// controlled run, force, lean and saturation the same way.
 struct Peak<'a> {
     best: MaxSpeed,
     samples: Option<SampleSink<'a>>,
+    kinds: [Ev; 7],
+    control: Option<&'a Controller>,
+    beta: f64,
+    max_force: f64,
+    max_lean: f64,
+    sat_time: f64,
+    sat_since: Option<f64>,
+    last_t: f64,
 }
 
 struct SampleSink<'a> {
@@ -211,6 +275,7 @@ struct SampleSink<'a> {
     dt: f64,
     next: u64,
     force: &'a Force,
+    control: Option<&'a Controller>,
 }
 
 impl Peak<'_> {
@@ -218,6 +283,11 @@ impl Peak<'_> {
         if xdot.abs() > self.best.v {
             self.best = MaxSpeed { v: xdot.abs(), t };
         }
+    }
+
+    fn saturated(&self, t: f64, y: &State<4>) -> bool {
+        self.control
+            .is_some_and(|c| c.raw(t, y, c.reference.ramping_at(t)).abs() >= c.force_limit)
     }
 }
 
@@ -232,6 +302,18 @@ impl Observer<4> for Peak<'_> {
         y: &State<4>,
     ) {
         self.offer(t_until, y[1]);
+        if let Some(c) = self.control {
+            self.max_force = self
+                .max_force
+                .max(c.force(t_until, y, c.reference.ramping_at(t_until)).abs());
+            self.max_lean = self.max_lean.max((y[2] + self.beta).abs());
+            if let Some(t0) = self.sat_since.take() {
+                self.sat_time += t_until - t0;
+            }
+            // Re-read the state (a restart can change it without a crossing).
+            self.sat_since = self.saturated(t_until, y).then_some(t_until);
+            self.last_t = t_until;
+        }
         if let (Some(sink), Some(dense)) = (self.samples.as_mut(), dense) {
             loop {
                 let t = sink.next as f64 * sink.dt;
@@ -240,10 +322,13 @@ impl Observer<4> for Peak<'_> {
                 }
                 if t > dense.t0 {
                     let (ys, _) = dense.eval(t);
+                    let motor = sink
+                        .control
+                        .map_or(0.0, |c| c.force(t, &ys, c.reference.ramping_at(t)));
                     sink.out.push(Sample {
                         t,
                         y: ys,
-                        force: sink.force.at(t),
+                        force: sink.force.at(t) + motor,
                     });
                 }
                 sink.next += 1;
@@ -251,8 +336,21 @@ impl Observer<4> for Peak<'_> {
         }
     }
     fn event(&mut self, index: usize, t: f64, y: &State<4>, _dydt: &State<4>) {
-        if index == PEAK {
-            self.offer(t, y[1]);
+        match self.kinds[index] {
+            Ev::Peak => self.offer(t, y[1]),
+            Ev::Lean => self.max_lean = self.max_lean.max((y[2] + self.beta).abs()),
+            Ev::SatHigh | Ev::SatLow => {
+                match self.sat_since.take() {
+                    Some(t0) => self.sat_time += t - t0,
+                    None => self.sat_since = Some(t),
+                }
+                if let Some(c) = self.control {
+                    self.max_force = self
+                        .max_force
+                        .max(c.force(t, y, c.reference.ramping_at(t)).abs());
+                }
+            }
+            _ => {}
         }
     }
 }
@@ -265,23 +363,29 @@ impl Setup {
 
     /// Solves and records the trajectory every `dt` seconds from 0, plus the end point.
     pub fn run_sampled(&self, dt: f64) -> Result<(Run, Vec<Sample>), SolveError> {
+        let motor = |t: f64, y: &State<4>| {
+            self.control
+                .as_ref()
+                .map_or(0.0, |c| c.force(t, y, c.reference.ramping_at(t)))
+        };
         let mut out = vec![Sample {
             t: 0.0,
             y: self.y0,
-            force: self.force.at(0.0),
+            force: self.force.at(0.0) + motor(0.0, &self.y0),
         }];
         let run = self.solve(Some(SampleSink {
             out: &mut out,
             dt,
             next: 1,
             force: &self.force,
+            control: self.control.as_ref(),
         }))?;
         let last = State::<4>::new(run.end.x, run.end.xdot, run.end.theta, run.end.thetadot);
         if out.last().is_none_or(|s| s.t < run.end.t) {
             out.push(Sample {
                 t: run.end.t,
                 y: last,
-                force: self.force.at(run.end.t),
+                force: self.force.at(run.end.t) + motor(run.end.t, &last),
             });
         }
         Ok((run, out))
@@ -299,7 +403,12 @@ impl Setup {
         model: M,
         samples: Option<SampleSink<'_>>,
     ) -> Result<Run, SolveError> {
-        let sys = Driven::new(model, &self.force);
+        let control = self.control.as_ref();
+        let nonlinear = self.model == ModelKind::Nonlinear;
+        let sys = Driven::new(model, &self.force)
+            .with_beta(self.planar.beta)
+            .with_push(self.push, self.com_distance, nonlinear)
+            .with_control(control);
         let events = RunEvents::new(self);
         let mut peak = Peak {
             best: MaxSpeed {
@@ -307,7 +416,19 @@ impl Setup {
                 t: 0.0,
             },
             samples,
+            kinds: events.kinds,
+            control,
+            beta: self.planar.beta,
+            max_force: 0.0,
+            max_lean: (self.y0[2] + self.planar.beta).abs(),
+            sat_time: 0.0,
+            sat_since: None,
+            last_t: 0.0,
         };
+        if let Some(c) = control {
+            peak.max_force = c.force(0.0, &self.y0, c.reference.ramping_at(0.0)).abs();
+            peak.sat_since = peak.saturated(0.0, &self.y0).then_some(0.0);
+        }
         let out = match self.method.resolve(self.opts.rtol) {
             Method::Dp5 | Method::Auto => ode::integrate(
                 sys,
@@ -334,10 +455,22 @@ impl Setup {
         };
         let reason = match out.stop {
             Stop::End => EndReason::TEnd,
-            Stop::Event(FALL_FORWARD) => EndReason::FellForward,
-            Stop::Event(FALL_BACKWARD) => EndReason::FellBackward,
-            Stop::Event(_) => EndReason::XMax,
+            Stop::Event(i) => match events.kinds[i] {
+                Ev::FallForward => EndReason::FellForward,
+                Ev::FallBackward => EndReason::FellBackward,
+                _ => EndReason::XMax,
+            },
         };
+        if let Some(t0) = peak.sat_since.take() {
+            peak.sat_time += out.t - t0;
+        }
+        let closed_loop = control.map(|c| ClosedLoop {
+            max_force: peak.max_force,
+            max_lean: peak.max_lean,
+            saturated_time: peak.sat_time,
+            stayed_up: !matches!(reason, EndReason::FellForward | EndReason::FellBackward),
+            governed_speed: c.reference.v_target,
+        });
         let y = out.y;
         Ok(Run {
             start: Start {
@@ -354,6 +487,7 @@ impl Setup {
             },
             max_speed: peak.best,
             stats: out.stats,
+            closed_loop,
         })
     }
 }

@@ -56,10 +56,21 @@ fn a_solve_does_not_allocate() {
                 s.stop.rule = StopRule::Handlebar;
                 s.stop.x_max = Some(2.0);
                 s.solver.method = method;
-                setups.push(s.setup());
+                setups.push(s.setup().unwrap());
             }
         }
     }
+    // The closed loop too: controller, push, saturation and lean events.
+    let mut s = Scenario::default();
+    s.control.kind = dicycle::scenario::ControlKind::Lqr;
+    s.control.target_speed = 4.0;
+    s.input.push = Some(dicycle::model::Push {
+        force: 300.0,
+        t0: 2.0,
+        duration: 0.2,
+    });
+    s.stop.t_end = 10.0;
+    setups.push(s.setup().unwrap());
     let mut evals = 0;
     let before = ALLOCS.load(Ordering::SeqCst);
     for setup in &setups {

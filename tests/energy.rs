@@ -23,7 +23,7 @@ fn unforced_nonlinear_conserves_energy_to_1e9() {
             s.solver.atol = 1e-14;
             s.solver.method = method;
             s.output.dt = 0.01;
-            let setup = s.setup();
+            let setup = s.setup().unwrap();
             let (run, samples) = setup.run_sampled(s.output.dt).unwrap();
             assert!(run.end.t > 0.3, "the run lasts: {:?}", run.end);
             let e0 = setup.planar.energy(&setup.y0);
@@ -53,7 +53,7 @@ fn forced_energy_change_equals_work() {
     s.solver.rtol = 1e-12;
     s.solver.atol = 1e-14;
     s.output.dt = 1e-4;
-    let setup = s.setup();
+    let setup = s.setup().unwrap();
     let (_, samples) = setup.run_sampled(s.output.dt).unwrap();
     let mut work = 0.0;
     for w in samples.windows(2) {

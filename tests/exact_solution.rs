@@ -54,7 +54,7 @@ fn integrator_matches_matrix_exponential_to_1e9() {
     for method in [Method::Dp5, Method::Dop853] {
         for force in forces() {
             let s = linear_scenario(force.clone(), 1e-12, method);
-            let setup = s.setup();
+            let setup = s.setup().unwrap();
             let ss = StateSpace::new(&setup.planar);
             let (_, samples) = setup.run_sampled(s.output.dt).unwrap();
             assert!(samples.len() > 10);
@@ -185,7 +185,7 @@ fn adaptive_error_is_proportional_to_rtol() {
                 );
                 s.initial = Default::default();
                 s.stop.t_end = 1.5;
-                let setup = s.setup();
+                let setup = s.setup().unwrap();
                 let run = setup.run().unwrap();
                 assert_eq!(run.end.reason.name(), "t_end");
                 let exact = StateSpace::new(&setup.planar).exact(

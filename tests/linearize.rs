@@ -95,7 +95,7 @@ fn trim_force_separates_forward_and_backward_falls() {
                 value: trim.force + df,
                 t0: 0.0,
             };
-            let run = s.setup().run().unwrap();
+            let run = s.setup().unwrap().run().unwrap();
             assert_eq!(run.end.reason.name(), want, "{model:?} at F* {df:+}");
         }
         // At the trim itself θ̈(0) = 0 and ẍ(0) is the trim acceleration.
@@ -104,7 +104,7 @@ fn trim_force_separates_forward_and_backward_falls() {
             t0: 0.0,
         };
         s.stop.t_end = 0.2;
-        let run = s.setup().run().unwrap();
+        let run = s.setup().unwrap().run().unwrap();
         assert!(
             run.end.theta.abs() < 1e-6,
             "{model:?}: theta stays near 0: {}",
@@ -131,7 +131,7 @@ fn theta_and_beta_enter_only_through_their_sum() {
             };
             s.initial.theta = theta0;
             s.input.beta = beta;
-            s.setup().run().unwrap()
+            s.setup().unwrap().run().unwrap()
         };
         let (a, b) = (run(0.24, 0.01), run(0.15, 0.10));
         assert!(

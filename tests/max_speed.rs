@@ -26,6 +26,7 @@ fn pulse_peak_at_its_falling_edge_is_exact() {
         for method in [Method::Dp5, Method::Dop853] {
             let run = scenario_from_case(case, rtol, rtol * 1e-3, method)
                 .setup()
+                .unwrap()
                 .run()
                 .unwrap();
             // The restart lands on the edge exactly, so the time is exact at any tolerance.
@@ -49,7 +50,7 @@ fn interior_peak_is_not_missed_by_step_sampling() {
     s.stop.rule = dicycle::sim::StopRule::Handlebar;
     s.solver.rtol = 1e-6;
     s.solver.atol = 1e-9;
-    let setup = s.setup();
+    let setup = s.setup().unwrap();
     let run = setup.run().unwrap();
     assert!(
         run.max_speed.t < run.end.t - 0.05,

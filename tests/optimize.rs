@@ -44,7 +44,7 @@ fn improves_on_the_grid_and_stays_feasible_within_bounds() {
     let mut sc = s.base.clone();
     sc.initial.theta = th;
     sc.input.force = dicycle::input::Force::Step { value: f, t0: 0.0 };
-    let run = sc.setup().run().unwrap();
+    let run = sc.setup().unwrap().run().unwrap();
     assert_eq!(run.end.x, best["end.x"].as_f64().unwrap());
 }
 

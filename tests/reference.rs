@@ -13,6 +13,7 @@ fn worst_error(rtol: f64, atol: f64, method: Method) -> (f64, String) {
         let name = case["name"].as_str().unwrap();
         let run = scenario_from_case(case, rtol, atol, method)
             .setup()
+            .unwrap()
             .run()
             .unwrap();
         let exp = &case["expected"];

@@ -8,6 +8,7 @@
 pub mod linear;
 pub mod nonlinear;
 
+use crate::control::closed_loop::Controller;
 use crate::input::{Affine, Force};
 use crate::ode::{State, System};
 use crate::vehicle::{Constants, Vehicle};
@@ -61,12 +62,31 @@ impl Planar {
     }
 }
 
-/// A model's right-hand side driven by a force signal; picks the signal's affine piece
-/// on each smooth span so that evaluation is branch-free.
+/// A horizontal push at the rider's centre of mass: `force` on [t0, t0 + duration).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    #[serde(deserialize_with = "crate::units::force")]
+    pub force: f64,
+    #[serde(deserialize_with = "crate::units::time")]
+    pub t0: f64,
+    #[serde(deserialize_with = "crate::units::time")]
+    pub duration: f64,
+}
+
+/// A model's right-hand side driven by the thrust signal, an optional push and an
+/// optional controller. It picks each signal's piece on each smooth span, so that
+/// evaluation is branch-light.
 pub struct Driven<'f, M> {
     pub model: M,
     force: &'f Force,
     piece: Affine,
+    push: Option<(Push, f64)>,
+    push_on: bool,
+    control: Option<&'f Controller>,
+    ramping: bool,
+    nonlinear: bool,
+    beta: f64,
 }
 
 impl<'f, M> Driven<'f, M> {
@@ -75,7 +95,33 @@ impl<'f, M> Driven<'f, M> {
             model,
             force,
             piece: force.piece(0.0),
+            push: None,
+            push_on: false,
+            control: None,
+            ramping: false,
+            nonlinear: true,
+            beta: 0.0,
         }
+    }
+
+    /// Adds a push at the rider's centre of mass, `l_g` from the pivot. It acts as a
+    /// force on x and a torque F·L_G·cos φ on θ (cos φ ≈ 1 on the linear model).
+    pub fn with_push(mut self, push: Option<Push>, l_g: f64, nonlinear: bool) -> Self {
+        self.push = push.map(|p| (p, l_g));
+        self.nonlinear = nonlinear;
+        self
+    }
+
+    /// β, for the push torque (cos(θ + β)).
+    pub fn with_beta(mut self, beta: f64) -> Self {
+        self.beta = beta;
+        self
+    }
+
+    /// Adds the motor force of a controller to the thrust.
+    pub fn with_control(mut self, control: Option<&'f Controller>) -> Self {
+        self.control = control;
+        self
     }
 }
 
@@ -92,11 +138,39 @@ pub trait Accel {
 impl<M: Accel> System<4> for Driven<'_, M> {
     #[inline]
     fn rhs(&self, t: f64, y: &State<4>, dydt: &mut State<4>) {
-        let (xdd, thdd) = self.model.accel(y, self.piece.at(t));
+        let mut f = self.piece.at(t);
+        let mut torque = 0.0;
+        if let Some(c) = self.control {
+            f += c.force(t, y, self.ramping);
+        }
+        if let (true, Some((p, l))) = (self.push_on, self.push) {
+            f += p.force;
+            torque = p.force
+                * l
+                * if self.nonlinear {
+                    (y[2] + self.beta_hint()).cos()
+                } else {
+                    1.0
+                };
+        }
+        let (xdd, thdd) = self.model.accel_q(y, f, torque);
         *dydt = State::<4>::new(y[1], xdd, y[3], thdd);
     }
 
     fn enter_piece(&mut self, t_start: f64, t_end: f64) {
-        self.piece = self.force.piece(0.5 * (t_start + t_end));
+        let mid = 0.5 * (t_start + t_end);
+        self.piece = self.force.piece(mid);
+        self.push_on = self
+            .push
+            .is_some_and(|(p, _)| mid >= p.t0 && mid < p.t0 + p.duration);
+        self.ramping = self.control.is_some_and(|c| c.reference.ramping_at(mid));
+    }
+}
+
+impl<M> Driven<'_, M> {
+    /// β for the push torque's cos φ: the controller knows it; a push without one uses
+    /// the value given to [`Driven::with_beta`].
+    fn beta_hint(&self) -> f64 {
+        self.control.map_or(self.beta, |c| c.beta)
     }
 }

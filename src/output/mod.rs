@@ -29,6 +29,10 @@ pub const RUN_UNITS: &[(&str, &str)] = &[
     ("end.thetadot", "rad/s"),
     ("max_speed.v", "m/s"),
     ("max_speed.t", "s"),
+    ("closed_loop.max_force", "N"),
+    ("closed_loop.max_lean", "rad"),
+    ("closed_loop.saturated_time", "s"),
+    ("closed_loop.governed_speed", "m/s"),
     ("stats.rhs_evals", "1"),
     ("stats.steps", "1"),
     ("stats.rejected", "1"),
@@ -60,6 +64,7 @@ pub fn run_json(scenario: &Scenario, run: &Run) -> Value {
             "rejected": run.stats.rejected,
             "method": scenario.solver.method.resolve(scenario.solver.rtol).name(),
         },
+        "closed_loop": run.closed_loop,
         "units": units_map(RUN_UNITS),
         "scenario": serde_json::to_value(scenario).expect("a scenario is plain data"),
         "version": crate::VERSION,
@@ -119,6 +124,13 @@ pub fn run_table(scenario: &Scenario, run: &Run) -> String {
         run.max_speed.v * 3.6,
         run.max_speed.t
     );
+    if let Some(c) = &run.closed_loop {
+        let _ = writeln!(
+            s,
+            "  controller   stayed up: {}, max |F| {:.3} N, max |theta+beta| {:.6} rad, saturated {:.6} s, governed target {:.6} m/s",
+            c.stayed_up, c.max_force, c.max_lean, c.saturated_time, c.governed_speed
+        );
+    }
     let _ = writeln!(
         s,
         "  solver       {} rhs evaluations, {} steps, {} rejected",
@@ -320,5 +332,67 @@ pub fn optimize_table(name: &str, v: &Value) -> String {
     for n in v["notes"].as_array().into_iter().flatten() {
         let _ = writeln!(s, "note      {}", n.as_str().unwrap_or(""));
     }
+    s
+}
+
+/// `dicycle control design --format json`.
+pub fn control_design_json(scenario: &Scenario) -> Result<Value, crate::scenario::ScenarioError> {
+    use crate::control::lqr;
+    let c = &scenario.control;
+    let p = Planar::new(
+        c.design_vehicle.as_ref().unwrap_or(&scenario.vehicle),
+        scenario.input.beta,
+    );
+    let ss = StateSpace::new(&p);
+    let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
+    let b = ss.b.column(0).into_owned();
+    let d = lqr::design(&ss.a, &b, &q, c.r).map_err(|e| crate::scenario::ScenarioError::Field {
+        key: "control".into(),
+        msg: e.to_string(),
+    })?;
+    let rows = |m: &lqr::M4| {
+        (0..4)
+            .map(|i| (0..4).map(|j| m[(i, j)]).collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+    };
+    Ok(json!({
+        "K": d.k.iter().copied().collect::<Vec<f64>>(),
+        "P": rows(&d.p),
+        "poles": d.poles.iter().map(|z| json!({"re": z.re, "im": z.im})).collect::<Vec<_>>(),
+        "residual": d.residual,
+        "law": "F = -K·e, e = [x, xdot, theta, thetadot] - reference",
+        "q": c.q,
+        "r": c.r,
+        "A": rows(&ss.a),
+        "b": b.iter().copied().collect::<Vec<f64>>(),
+        "units": units_map(&[("K", "N/m, N/(m/s), N/rad, N/(rad/s)"), ("poles", "1/s"), ("residual", "1")]),
+        "version": crate::VERSION,
+    }))
+}
+
+pub fn control_design_table(v: &Value) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "LQR on the linear model, q = {}, r = {}; {}",
+        v["q"],
+        v["r"],
+        v["law"].as_str().unwrap_or("")
+    );
+    let _ = writeln!(s, "K     = {}  (N/m, N/(m/s), N/rad, N/(rad/s))", v["K"]);
+    let poles: Vec<String> = v["poles"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|z| {
+            format!(
+                "{:.6}{:+.6}i",
+                z["re"].as_f64().unwrap_or(f64::NAN),
+                z["im"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    let _ = writeln!(s, "poles = {} (1/s)", poles.join(", "));
+    let _ = writeln!(s, "CARE relative residual {}", v["residual"]);
     s
 }

@@ -82,7 +82,11 @@ pub fn bisect(
         let mut s = study.base.clone();
         param.apply(&mut s, v)?;
         s.validate().map_err(|e| e.to_string())?;
-        let run = s.setup().run().map_err(|e| e.to_string())?;
+        let run = s
+            .setup()
+            .map_err(|e| e.to_string())?
+            .run()
+            .map_err(|e| e.to_string())?;
         Ok(indicator.of(&run))
     };
     let (mut lo, mut hi) = (a, b);

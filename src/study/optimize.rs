@@ -207,7 +207,11 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
             let Ok(s) = study.variant(k) else {
                 return (None, None);
             };
-            let Ok(run) = s.setup().run() else {
+            let Ok(run) = s
+                .setup()
+                .map_err(|e| e.to_string())
+                .and_then(|s| s.run().map_err(|e| e.to_string()))
+            else {
                 return (None, None);
             };
             let feasible = study.constraints.iter().all(|c| c.holds(&run));
@@ -309,7 +313,7 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
         let mut idx = vec![0; n_axes];
         study.indices(best_k, &mut idx);
         let s = study.variant_at(&idx)?;
-        let run = s.setup().run().map_err(|e| bad("vary", &e.to_string()))?;
+        let run = s.setup()?.run().map_err(|e| bad("vary", &e.to_string()))?;
         let mut m = Map::new();
         for (a, &i) in study.axes.iter().zip(&idx) {
             m.insert(
@@ -390,7 +394,7 @@ fn search(
         let mut s = base.clone();
         apply(&vars, x, &mut s).ok()?;
         s.validate().ok()?;
-        let run = s.setup().run().ok()?;
+        let run = s.setup().ok()?.run().ok()?;
         if !study.constraints.iter().all(|c| c.holds(&run)) {
             return None;
         }
@@ -431,7 +435,7 @@ fn search(
             let mut s = base.clone();
             apply(&vars, &at(t), &mut s).ok()?;
             s.validate().ok()?;
-            Some(s.setup().run().ok()?.end.reason == crate::sim::EndReason::FellBackward)
+            Some(s.setup().ok()?.run().ok()?.end.reason == crate::sim::EndReason::FellBackward)
         };
         // The last t in [lo, hi) for which `holds` (true at lo, false at hi).
         let bisect = |holds: &dyn Fn(f64) -> bool, mut lo: f64, mut hi: f64| {

@@ -129,7 +129,12 @@ fn record(study: &Study, metrics: &[Metric], k: u64) -> Vec<String> {
     let result = study
         .variant_at(&idx)
         .map_err(|e| e.to_string())
-        .and_then(|s| s.setup().run().map_err(|e| e.to_string()));
+        .and_then(|s| {
+            s.setup()
+                .map_err(|e| e.to_string())?
+                .run()
+                .map_err(|e| e.to_string())
+        });
     match result {
         Ok(run) => {
             rec.push(run.end.reason.name().into());

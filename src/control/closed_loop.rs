@@ -1,0 +1,76 @@
+//! The closed loop: a rate-limited speed command, the trim reference it implies, and
+//! F = sat(F_ff − K·e). See docs/control.md.
+
+use super::lqr::V4;
+use crate::ode::State;
+
+/// The rider's command: reach `v_target` from `v0` at `rate`, then hold it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    pub x0: f64,
+    pub v0: f64,
+    pub v_target: f64,
+    /// m/s², positive.
+    pub rate: f64,
+}
+
+impl Reference {
+    /// When the ramp ends (a corner of the reference: a_ref jumps to 0).
+    pub fn ramp_end(&self) -> f64 {
+        (self.v_target - self.v0).abs() / self.rate
+    }
+
+    /// (x_ref, v_ref, a_ref) on the ramp (`ramping`) or after it.
+    #[inline]
+    pub fn at(&self, t: f64, ramping: bool) -> (f64, f64, f64) {
+        let a = (self.v_target - self.v0).signum() * self.rate;
+        if ramping {
+            (self.x0 + self.v0 * t + 0.5 * a * t * t, self.v0 + a * t, a)
+        } else {
+            let tr = self.ramp_end();
+            let xr = self.x0 + self.v0 * tr + 0.5 * a * tr * tr;
+            (xr + self.v_target * (t - tr), self.v_target, 0.0)
+        }
+    }
+
+    pub fn ramping_at(&self, t: f64) -> bool {
+        t < self.ramp_end()
+    }
+}
+
+/// Everything the control law needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller {
+    /// F = −K·e.
+    pub k: V4,
+    pub reference: Reference,
+    pub force_limit: f64,
+    /// The seed's A (effective mass), for the feed-forward F_ff = A·a_ref.
+    pub mass: f64,
+    pub g: f64,
+    pub beta: f64,
+    /// Trim lean from the nonlinear model (atan) or the linear one.
+    pub nonlinear: bool,
+}
+
+impl Controller {
+    /// The unsaturated law F_ff − K·e.
+    #[inline]
+    pub fn raw(&self, t: f64, y: &State<4>, ramping: bool) -> f64 {
+        let (xr, vr, a) = self.reference.at(t, ramping);
+        // θ_ref: the trim lean for a_ref, minus β (the rider is upright at φ = θ + β = 0).
+        let phi_ref = if self.nonlinear {
+            (a / self.g).atan()
+        } else {
+            a / self.g
+        };
+        let e = V4::new(y[0] - xr, y[1] - vr, y[2] - (phi_ref - self.beta), y[3]);
+        self.mass * a - self.k.dot(&e)
+    }
+
+    #[inline]
+    pub fn force(&self, t: f64, y: &State<4>, ramping: bool) -> f64 {
+        self.raw(t, y, ramping)
+            .clamp(-self.force_limit, self.force_limit)
+    }
+}
