@@ -1,0 +1,51 @@
+//! The closed loop: one 30 s controlled cruise, and a 10,000-rider Monte Carlo.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dicycle::control::study::robustness;
+use dicycle::scenario::Scenario;
+use std::hint::black_box;
+
+fn cruise() -> Scenario {
+    let sets: Vec<(String, String)> = [
+        ("control.kind", "lqr"),
+        ("control.target_speed", "4"),
+        ("initial.xdot", "4"),
+        ("initial.theta", "-5deg"),
+        ("stop.rule", "handlebar"),
+        ("stop.t_end", "30"),
+        ("control.design_vehicle", "{}"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    Scenario::resolve(None, &sets).unwrap()
+}
+
+fn control(c: &mut Criterion) {
+    let s = cruise();
+    let setup = s.setup().unwrap();
+    let run = setup.run().unwrap();
+    eprintln!(
+        "30 s cruise: {} rhs evaluations, {} steps",
+        run.stats.rhs_evals, run.stats.steps
+    );
+    c.bench_function("closed loop 30 s cruise at 4 m/s (solve)", |b| {
+        b.iter(|| black_box(&setup).run().unwrap())
+    });
+    let mut ride = s.clone();
+    ride.initial.xdot = 0.0;
+    ride.initial.theta = 0.0;
+    c.bench_function(
+        "closed loop 30 s ride from rest (design + governor + solve)",
+        |b| b.iter(|| black_box(&ride).setup().unwrap().run().unwrap()),
+    );
+    let mut group = c.benchmark_group("robustness");
+    group.sample_size(10);
+    group.bench_function("10000 riders", |b| {
+        b.iter(|| robustness(black_box(&s), 10_000, 1))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, control);
+criterion_main!(benches);
