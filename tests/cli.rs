@@ -220,3 +220,73 @@ fn seed_scenarios_run() {
         );
     }
 }
+
+#[test]
+fn control_commands_and_their_bad_input() {
+    assert_bad_input(&["control", "design", "--r", "0"], "control.r");
+    assert_bad_input(&["control", "design", "--q", "1,-1,10,1"], "control.q");
+    assert_bad_input(
+        &["control", "design", "--set", "vehicle.com_distance=0"],
+        "not stabilisable",
+    );
+    assert_bad_input(&["control", "design", "--q", "0,1,10,1"], "not detectable");
+    assert_bad_input(
+        &[
+            "simulate",
+            "--controller",
+            "lqr",
+            "--set",
+            "control.force_limit=-3",
+        ],
+        "control.force_limit",
+    );
+    assert_bad_input(
+        &[
+            "simulate",
+            "--controller",
+            "lqr",
+            "--target-speed",
+            "30km/h",
+        ],
+        "control.target_speed",
+    );
+    assert_bad_input(&["control", "robustness", "--samples", "0"], "--samples");
+    let (code, stdout, _) = dicycle(&["control", "design", "--format", "json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["K"].as_array().unwrap().len(), 4);
+    assert_eq!(v["P"].as_array().unwrap().len(), 4);
+    assert!(
+        v["poles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|z| z["re"].as_f64().unwrap() < 0.0)
+    );
+    let (code, stdout, _) = dicycle(&[
+        "simulate",
+        "--scenario",
+        "scenarios/cruise-limit.toml",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["closed_loop"]["stayed_up"], true);
+    assert!(v["max_speed"]["v"].as_f64().unwrap() <= 20.0 / 3.6);
+    assert_eq!(v["units"]["closed_loop.max_force"], "N");
+    let dir = std::env::temp_dir().join(format!("dicycle-mc-{}", std::process::id()));
+    let (code, _, stderr) = dicycle(&[
+        "control",
+        "robustness",
+        "--samples",
+        "20",
+        "--seed",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("robustness.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 21);
+}
