@@ -233,10 +233,20 @@ impl Events<4> for RunEvents<'_> {
     }
     #[inline]
     fn value(&self, i: usize, t: f64, y: &State<4>, dydt: &State<4>) -> f64 {
+        // The three every run has sit at fixed indices, so the hot path needs no lookup.
+        match i {
+            0 => y[2] + self.offset - FRAC_PI_2,
+            1 => y[2] + self.offset + FRAC_PI_2,
+            2 => dydt[1],
+            _ => self.extra(i, t, y),
+        }
+    }
+}
+
+impl RunEvents<'_> {
+    #[inline(never)]
+    fn extra(&self, i: usize, t: f64, y: &State<4>) -> f64 {
         match self.kinds[i] {
-            Ev::FallForward => y[2] + self.offset - FRAC_PI_2,
-            Ev::FallBackward => y[2] + self.offset + FRAC_PI_2,
-            Ev::Peak => dydt[1],
             Ev::Lean => y[3],
             Ev::SatHigh | Ev::SatLow => {
                 let c = self
@@ -250,6 +260,8 @@ impl Events<4> for RunEvents<'_> {
                 }
             }
             Ev::XMax => y[0] - self.x_max,
+            // Fixed indices 0-2 never reach here.
+            Ev::FallForward | Ev::FallBackward | Ev::Peak => 0.0,
         }
     }
 }

@@ -39,6 +39,15 @@ impl Linear {
 
 impl Accel for Linear {
     #[inline]
+    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
+        let phi = y[2] + self.beta;
+        (
+            self.fx * force - self.gx * phi,
+            self.gt * phi - self.ft * force,
+        )
+    }
+
+    #[inline]
     fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64) {
         let phi = y[2] + self.beta;
         (

@@ -129,31 +129,21 @@ impl<'f, M> Driven<'f, M> {
 /// F on x and a torque τ on θ (a push at the rider's centre of mass gives both).
 pub trait Accel {
     fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64);
-    #[inline]
-    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
-        self.accel_q(y, force, 0.0)
-    }
+    /// `accel_q` with τ = 0, written out: adding 0.0 is not free on the critical path.
+    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64);
 }
 
 impl<M: Accel> System<4> for Driven<'_, M> {
+    // Inlined into the stage loop: the call itself would cost as much as the physics.
     #[inline]
     fn rhs(&self, t: f64, y: &State<4>, dydt: &mut State<4>) {
-        let mut f = self.piece.at(t);
-        let mut torque = 0.0;
-        if let Some(c) = self.control {
-            f += c.force(t, y, self.ramping);
-        }
-        if let (true, Some((p, l))) = (self.push_on, self.push) {
-            f += p.force;
-            torque = p.force
-                * l
-                * if self.nonlinear {
-                    (y[2] + self.beta_hint()).cos()
-                } else {
-                    1.0
-                };
-        }
-        let (xdd, thdd) = self.model.accel_q(y, f, torque);
+        let f = self.piece.at(t);
+        // Open-loop runs without a push, the seed's, take the short path.
+        let (xdd, thdd) = if self.control.is_none() && !self.push_on {
+            self.model.accel(y, f)
+        } else {
+            self.driven_accel(t, y, f)
+        };
         *dydt = State::<4>::new(y[1], xdd, y[3], thdd);
     }
 
@@ -164,6 +154,29 @@ impl<M: Accel> System<4> for Driven<'_, M> {
             .push
             .is_some_and(|(p, _)| mid >= p.t0 && mid < p.t0 + p.duration);
         self.ramping = self.control.is_some_and(|c| c.reference.ramping_at(mid));
+    }
+}
+
+impl<M: Accel> Driven<'_, M> {
+    /// Controller force and push torque on top of the thrust `f`.
+    #[inline(never)]
+    fn driven_accel(&self, t: f64, y: &State<4>, mut f: f64) -> (f64, f64) {
+        let mut torque = 0.0;
+        if let Some(c) = self.control {
+            f += c.force(t, y, self.ramping);
+        }
+        if self.push_on
+            && let Some((p, l)) = &self.push
+        {
+            let lever = if self.nonlinear {
+                (y[2] + self.beta_hint()).cos()
+            } else {
+                1.0
+            };
+            f += p.force;
+            torque = p.force * l * lever;
+        }
+        self.model.accel_q(y, f, torque)
     }
 }
 

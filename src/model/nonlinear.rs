@@ -32,6 +32,16 @@ impl Nonlinear {
 
 impl Accel for Nonlinear {
     #[inline]
+    fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
+        let (s, c) = (y[2] + self.beta).sin_cos();
+        let bc = self.b * c;
+        let r1 = force + self.b * s * y[3] * y[3]; // eq. (A): centripetal term moved right
+        let r2 = self.bg * s; // eq. (B): gravity moment
+        let inv = 1.0 / (self.a * self.c - bc * bc);
+        ((self.c * r1 - bc * r2) * inv, (self.a * r2 - bc * r1) * inv)
+    }
+
+    #[inline]
     fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64) {
         let (s, c) = (y[2] + self.beta).sin_cos();
         let bc = self.b * c;
