@@ -12,6 +12,7 @@ use crate::model::nonlinear::Nonlinear;
 use crate::model::{Accel, Driven, ModelKind, Planar, Push};
 use crate::ode::{
     self, Dense, Direction, EventSpec, Events, Observer, Options, SolveError, State, Stats, Stop,
+    System,
 };
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -415,12 +416,24 @@ impl Setup {
         model: M,
         samples: Option<SampleSink<'_>>,
     ) -> Result<Run, SolveError> {
-        let control = self.control.as_ref();
+        let sys = Driven::new(model, &self.force);
+        if self.control.is_none() && self.push.is_none() {
+            return self.solve_system(sys, samples);
+        }
         let nonlinear = self.model == ModelKind::Nonlinear;
-        let sys = Driven::new(model, &self.force)
-            .with_beta(self.planar.beta)
+        let sys = sys
             .with_push(self.push, self.com_distance, nonlinear)
-            .with_control(control);
+            .with_beta(self.planar.beta)
+            .with_control(self.control.as_ref());
+        self.solve_system(sys, samples)
+    }
+
+    fn solve_system<Sys: System<4>>(
+        &self,
+        sys: Sys,
+        samples: Option<SampleSink<'_>>,
+    ) -> Result<Run, SolveError> {
+        let control = self.control.as_ref();
         let events = RunEvents::new(self);
         let mut peak = Peak {
             best: MaxSpeed {

@@ -77,7 +77,10 @@ pub struct Push {
 /// A model's right-hand side driven by the thrust signal, an optional push and an
 /// optional controller. It picks each signal's piece on each smooth span, so that
 /// evaluation is branch-light.
-pub struct Driven<'f, M> {
+///
+/// `EXTRAS = false` (what [`Driven::new`] gives) compiles the push and controller away:
+/// a branch for them in every stage costs the seed's open-loop runs about 10 %.
+pub struct Driven<'f, M, const EXTRAS: bool = false> {
     pub model: M,
     force: &'f Force,
     piece: Affine,
@@ -89,7 +92,7 @@ pub struct Driven<'f, M> {
     beta: f64,
 }
 
-impl<'f, M> Driven<'f, M> {
+impl<'f, M> Driven<'f, M, false> {
     pub fn new(model: M, force: &'f Force) -> Self {
         Driven {
             model,
@@ -106,12 +109,22 @@ impl<'f, M> Driven<'f, M> {
 
     /// Adds a push at the rider's centre of mass, `l_g` from the pivot. It acts as a
     /// force on x and a torque F·L_G·cos φ on θ (cos φ ≈ 1 on the linear model).
-    pub fn with_push(mut self, push: Option<Push>, l_g: f64, nonlinear: bool) -> Self {
-        self.push = push.map(|p| (p, l_g));
-        self.nonlinear = nonlinear;
-        self
+    pub fn with_push(self, push: Option<Push>, l_g: f64, nonlinear: bool) -> Driven<'f, M, true> {
+        Driven {
+            model: self.model,
+            force: self.force,
+            piece: self.piece,
+            push: push.map(|p| (p, l_g)),
+            push_on: false,
+            control: self.control,
+            ramping: false,
+            nonlinear,
+            beta: self.beta,
+        }
     }
+}
 
+impl<'f, M, const EXTRAS: bool> Driven<'f, M, EXTRAS> {
     /// β, for the push torque (cos(θ + β)).
     pub fn with_beta(mut self, beta: f64) -> Self {
         self.beta = beta;
@@ -133,13 +146,13 @@ pub trait Accel {
     fn accel(&self, y: &State<4>, force: f64) -> (f64, f64);
 }
 
-impl<M: Accel> System<4> for Driven<'_, M> {
+impl<M: Accel, const EXTRAS: bool> System<4> for Driven<'_, M, EXTRAS> {
     // Inlined into the stage loop: the call itself would cost as much as the physics.
     #[inline]
     fn rhs(&self, t: f64, y: &State<4>, dydt: &mut State<4>) {
         let f = self.piece.at(t);
         // Open-loop runs without a push, the seed's, take the short path.
-        let (xdd, thdd) = if self.control.is_none() && !self.push_on {
+        let (xdd, thdd) = if !EXTRAS || (self.control.is_none() && !self.push_on) {
             self.model.accel(y, f)
         } else {
             self.driven_accel(t, y, f)
@@ -157,7 +170,7 @@ impl<M: Accel> System<4> for Driven<'_, M> {
     }
 }
 
-impl<M: Accel> Driven<'_, M> {
+impl<M: Accel, const EXTRAS: bool> Driven<'_, M, EXTRAS> {
     /// Controller force and push torque on top of the thrust `f`.
     #[inline(never)]
     fn driven_accel(&self, t: f64, y: &State<4>, mut f: f64) -> (f64, f64) {
@@ -180,7 +193,7 @@ impl<M: Accel> Driven<'_, M> {
     }
 }
 
-impl<M> Driven<'_, M> {
+impl<M, const EXTRAS: bool> Driven<'_, M, EXTRAS> {
     /// β for the push torque's cos φ: the controller knows it; a push without one uses
     /// the value given to [`Driven::with_beta`].
     fn beta_hint(&self) -> f64 {
