@@ -1,23 +1,16 @@
 //! The closed loop: one 30 s controlled cruise, and a 10,000-rider Monte Carlo.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dicycle::control::study::robustness;
+use dicycle::control::study::{CRUISE, robustness};
 use dicycle::scenario::Scenario;
 use std::hint::black_box;
 
 fn cruise() -> Scenario {
-    let sets: Vec<(String, String)> = [
-        ("control.kind", "lqr"),
-        ("control.target_speed", "4"),
-        ("initial.xdot", "4"),
-        ("initial.theta", "-5deg"),
-        ("stop.rule", "handlebar"),
-        ("stop.t_end", "30"),
-        ("control.design_vehicle", "{}"),
-    ]
-    .iter()
-    .map(|(k, v)| (k.to_string(), v.to_string()))
-    .collect();
+    let sets: Vec<(String, String)> = CRUISE
+        .iter()
+        .chain(&[("control.design_vehicle", "{}")])
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
     Scenario::resolve(None, &sets).unwrap()
 }
 

@@ -2,6 +2,7 @@
 //! Exit status: 0 success, 2 bad input, 1 a failure while running.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use dicycle::control::study::CRUISE;
 use dicycle::output;
 use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
 use dicycle::study::{Study, optimize, sweep};
@@ -160,16 +161,6 @@ enum ControlCmd {
         format: Format,
     },
 }
-
-/// The controlled cruise the control commands start from: LQR, 4 m/s, settled.
-const CRUISE: [(&str, &str); 6] = [
-    ("control.kind", "lqr"),
-    ("control.target_speed", "4"),
-    ("initial.xdot", "4"),
-    ("initial.theta", "-5deg"),
-    ("stop.rule", "handlebar"),
-    ("stop.t_end", "30"),
-];
 
 fn control_scenario(common: &ScenarioArgs, extra: &[(&str, &str)]) -> Result<Scenario, Failure> {
     let mut sets: Vec<(String, String)> = CRUISE

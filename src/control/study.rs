@@ -8,6 +8,18 @@ use rand_pcg::rand_core::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
 
+/// The controlled cruise that push-limit and robustness start from: LQR, 4 m/s, settled
+/// (θ0 = −β with the default β), handlebar rule, 30 s. As `--set` pairs, so that a
+/// scenario file or further `--set`s can override them.
+pub const CRUISE: [(&str, &str); 6] = [
+    ("control.kind", "lqr"),
+    ("control.target_speed", "4"),
+    ("initial.xdot", "4"),
+    ("initial.theta", "-5deg"),
+    ("stop.rule", "handlebar"),
+    ("stop.t_end", "30"),
+];
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PushLimit {
     /// The largest push [N] (of the scenario's duration, at its t0) that the rider survives.
