@@ -305,18 +305,7 @@ fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
 }
 
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {}: exists and is not a directory",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir).map_err(|e| {
-        Failure::Input(format!(
-            "--out {}: cannot create directory: {e}",
-            dir.display()
-        ))
-    })
+    output::prepare_out_dir(dir).map_err(Failure::Input)
 }
 
 fn write(path: &Path, text: &str) -> Result<(), Failure> {

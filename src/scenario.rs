@@ -505,6 +505,25 @@ impl Scenario {
         Ok(())
     }
 
+    /// The LQR design for this scenario's `control` settings, on the design vehicle's
+    /// linear model: (the design model, its state space, the gains).
+    pub fn lqr_design(&self) -> Result<(Planar, StateSpace, lqr::Lqr), ScenarioError> {
+        let c = &self.control;
+        let planar = Planar::new(
+            c.design_vehicle.as_ref().unwrap_or(&self.vehicle),
+            self.input.beta,
+        );
+        let ss = StateSpace::new(&planar);
+        let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
+        let design = lqr::design(&ss.a, &ss.b.column(0).into_owned(), &q, c.r).map_err(|e| {
+            ScenarioError::Field {
+                key: "control".into(),
+                msg: e.to_string(),
+            }
+        })?;
+        Ok((planar, ss, design))
+    }
+
     /// The solve this scenario describes (assumes [`Scenario::validate`] passed). With
     /// `control.kind = "lqr"` this designs the gains (which can fail: an unstabilisable
     /// vehicle, an undetectable Q) and runs the reference governor.
@@ -536,19 +555,7 @@ impl Scenario {
         };
         if self.control.kind == ControlKind::Lqr {
             let c = &self.control;
-            let design_planar = Planar::new(
-                c.design_vehicle.as_ref().unwrap_or(&self.vehicle),
-                self.input.beta,
-            );
-            let ss = StateSpace::new(&design_planar);
-            let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
-            let design =
-                lqr::design(&ss.a, &ss.b.column(0).into_owned(), &q, c.r).map_err(|e| {
-                    ScenarioError::Field {
-                        key: "control".into(),
-                        msg: e.to_string(),
-                    }
-                })?;
+            let (design_planar, _, design) = self.lqr_design()?;
             let reference = Reference {
                 x0: i.x,
                 v0: i.xdot,

@@ -335,21 +335,24 @@ pub fn optimize_table(name: &str, v: &Value) -> String {
     s
 }
 
+/// Creates `--out DIR`, refusing an existing file there. The message names the flag.
+pub fn prepare_out_dir(dir: &std::path::Path) -> Result<(), String> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(format!(
+            "--out {}: exists and is not a directory",
+            dir.display()
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("--out {}: cannot create directory: {e}", dir.display()))
+}
+
 /// `dicycle control design --format json`.
 pub fn control_design_json(scenario: &Scenario) -> Result<Value, crate::scenario::ScenarioError> {
     use crate::control::lqr;
     let c = &scenario.control;
-    let p = Planar::new(
-        c.design_vehicle.as_ref().unwrap_or(&scenario.vehicle),
-        scenario.input.beta,
-    );
-    let ss = StateSpace::new(&p);
-    let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
+    let (_, ss, d) = scenario.lqr_design()?;
     let b = ss.b.column(0).into_owned();
-    let d = lqr::design(&ss.a, &b, &q, c.r).map_err(|e| crate::scenario::ScenarioError::Field {
-        key: "control".into(),
-        msg: e.to_string(),
-    })?;
     let rows = |m: &lqr::M4| {
         (0..4)
             .map(|i| (0..4).map(|j| m[(i, j)]).collect::<Vec<f64>>())

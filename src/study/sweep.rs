@@ -421,18 +421,7 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
 
 /// Creates the output folder and `study.json`, or checks it when resuming.
 fn prepare(study: &Study, dir: &Path, resume: bool) -> Result<(), SweepError> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(SweepError::Input(format!(
-            "--out {}: exists and is not a directory",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir).map_err(|e| {
-        SweepError::Input(format!(
-            "--out {}: cannot create directory: {e}",
-            dir.display()
-        ))
-    })?;
+    crate::output::prepare_out_dir(dir).map_err(SweepError::Input)?;
     let path = dir.join("study.json");
     let hash = study_hash(study);
     if resume {
