@@ -1,4 +1,4 @@
-//! Cost of one analytic solve of the seed's optimum (Table 5 iteration 2):
+//! Cost of one solve of the seed's optimum (Table 5 iteration 2), analytic and multibody:
 //! β = 0.01 rad, θ0 = 0.24 rad, F = 294.4 N, stop `handlebar`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -62,6 +62,20 @@ fn solves(c: &mut Criterion) {
             1e-6,
             1e-9,
             Method::Dp5,
+        ),
+        (
+            "multibody rtol1e-6 dp5",
+            ModelKind::Multibody,
+            1e-6,
+            1e-9,
+            Method::Dp5,
+        ),
+        (
+            "multibody rtol1e-10 dop853",
+            ModelKind::Multibody,
+            1e-10,
+            1e-13,
+            Method::Dop853,
         ),
     ];
     for (name, model, rtol, atol, method) in cases {

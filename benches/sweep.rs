@@ -12,8 +12,14 @@ fn sweeps(c: &mut Criterion) {
         resume: false,
         progress: false,
     };
-    for (name, rtol, atol) in [("rtol1e-6", "1e-6", "1e-9"), ("rtol1e-9", "1e-9", "1e-12")] {
+    for (name, model, rtol, atol) in [
+        ("rtol1e-6", "nonlinear", "1e-6", "1e-9"),
+        ("rtol1e-9", "nonlinear", "1e-9", "1e-12"),
+        ("multibody rtol1e-6", "multibody", "1e-6", "1e-9"),
+        ("multibody rtol1e-9", "multibody", "1e-9", "1e-12"),
+    ] {
         let sets = [
+            ("model".to_string(), model.to_string()),
             ("solver.rtol".to_string(), rtol.to_string()),
             ("solver.atol".to_string(), atol.to_string()),
         ];

@@ -12,7 +12,9 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(200);
+    // The peer integrates seed eq. A-B, so this times the nonlinear model.
     let sets = [
+        ("model".to_string(), "nonlinear".to_string()),
         ("solver.rtol".to_string(), "1e-6".to_string()),
         ("solver.atol".to_string(), "1e-9".to_string()),
     ];

@@ -41,15 +41,20 @@ struct ScenarioArgs {
     beta: Option<String>,
 }
 
+// Parsed once per process: the size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one scenario until the rider falls, x_max is reached or t_end.
     Simulate {
         #[command(flatten)]
         common: ScenarioArgs,
-        /// linear | nonlinear [default: nonlinear].
+        /// linear | nonlinear | multibody [default: nonlinear].
         #[arg(long)]
         model: Option<String>,
+        /// Component file for --model multibody [default: models/seed-transporter.toml, built in].
+        #[arg(long, value_name = "FILE.toml")]
+        components: Option<String>,
         /// Step force at t = 0, newtons (or with a unit: 0.3kN).
         #[arg(long, allow_hyphen_values = true)]
         force: Option<String>,
@@ -114,6 +119,20 @@ enum Command {
     Control {
         #[command(subcommand)]
         action: ControlCmd,
+    },
+    /// A component model: every body's mass and inertia, the merged links, the total
+    /// mass and the lumped planar equivalent (the seed's A, B, C).
+    Inspect {
+        /// Component file (TOML) [default: models/seed-transporter.toml, built in].
+        file: Option<String>,
+        /// The handlebar lean beta the tree is built with, radians or 5deg [default: 5deg].
+        #[arg(long, allow_hyphen_values = true)]
+        beta: Option<String>,
+        /// Override a part, e.g. --set parts.wheel1.mass=20 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
     },
     /// The linear model's state-space form, eigenvalues and trim.
     Linearize {
@@ -318,6 +337,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         Command::Simulate {
             common,
             model,
+            components,
             force,
             theta0,
             stop,
@@ -331,6 +351,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         } => {
             let flags = [
                 ("model", &model),
+                ("components", &components),
                 ("input.force", &force),
                 ("initial.theta", &theta0),
                 ("stop.rule", &stop),
@@ -360,9 +381,19 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                     &dir.join("trajectory.csv"),
                     &output::trajectory_csv(&samples),
                 )?;
-                let toml = toml::to_string(&scenario).map_err(|e| Failure::Run(e.to_string()))?;
+                let toml = scenario.to_toml().map_err(Failure::Run)?;
                 write(&dir.join("scenario.toml"), &toml)?;
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                if let (Some(tree), Some(rows)) = (&setup.multibody, setup.poses(&samples)) {
+                    write(
+                        &dir.join("poses.csv"),
+                        &output::multibody::poses_csv(tree, &rows),
+                    )?;
+                    write(
+                        &dir.join("bodies.json"),
+                        &format!("{:#}\n", output::multibody::bodies_json(tree)),
+                    )?;
+                }
             }
             match format {
                 Format::Json => println!("{json:#}"),
@@ -425,11 +456,46 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             }
         }
         Command::Control { action } => control(action)?,
+        Command::Inspect {
+            file,
+            beta,
+            sets,
+            format,
+        } => {
+            let mut all = vec![("model".to_string(), "multibody".to_string())];
+            if let Some(f) = &file {
+                all.push(("components".into(), f.clone()));
+            }
+            if let Some(b) = &beta {
+                all.push(("input.beta".into(), b.clone()));
+            }
+            for s in &sets {
+                let (k, v) = split_assignment(s)?;
+                if !k.starts_with("parts.") {
+                    return Err(Failure::Input(format!(
+                        "{k}: inspect takes parts.<body>.<field> overrides only"
+                    )));
+                }
+                all.push((k, v));
+            }
+            let scenario = Scenario::resolve(None, &all)?;
+            let (tree, _) = scenario.multibody_tree()?;
+            let source = file
+                .as_deref()
+                .unwrap_or("models/seed-transporter.toml (built in)");
+            match format {
+                Format::Json => println!("{:#}", output::multibody::inspect_json(source, &tree)),
+                Format::Table | Format::Csv => {
+                    print!("{}", output::multibody::inspect_table(source, &tree))
+                }
+            }
+        }
         Command::Linearize { common, format } => {
             let scenario = resolve(&common, &[])?;
+            let p = scenario.planar()?;
             match format {
-                Format::Json => println!("{:#}", output::linearize_json(&scenario)),
-                Format::Table | Format::Csv => print!("{}", output::linearize_table(&scenario)),
+                Format::Json => println!("{:#}", output::linearize_json(&scenario, &p)),
+                Format::Table | Format::Csv => print!("{}", output::linearize_table(&scenario, &p)),
             }
         }
     }

@@ -11,6 +11,7 @@ use crate::control::closed_loop::{Controller, Reference};
 use crate::control::{SPEED_LIMIT, lqr};
 use crate::input::Force;
 use crate::model::linear::StateSpace;
+use crate::model::multibody::{self, ComponentFile, file::PartOverride};
 use crate::model::{ModelKind, Planar, Push};
 use crate::ode::{Options, State};
 use crate::sim::{Method, Setup, StopRule};
@@ -18,14 +19,23 @@ use crate::units::{self, Dim};
 use crate::vehicle::Vehicle;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::FRAC_PI_2;
 use std::fmt;
 use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Scenario {
     pub model: ModelKind,
+    /// The component file of `model = "multibody"`; none: the built-in
+    /// `models/seed-transporter.toml`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub components: Option<String>,
+    /// `parts.<body>.<field>` overrides of the component file.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub parts: BTreeMap<String, PartOverride>,
     pub vehicle: Vehicle,
     pub input: InputCfg,
     pub initial: Initial,
@@ -355,15 +365,39 @@ impl Scenario {
         sets: &[(String, String)],
     ) -> Result<Scenario, ScenarioError> {
         let mut table = match file {
-            Some(p) => read_table(p)?,
+            Some(p) => {
+                let mut t = read_table(p)?;
+                rebase_components(&mut t, p.parent().unwrap_or(Path::new(".")));
+                t
+            }
             None => toml::Table::new(),
         };
         for (k, v) in sets {
             set_key(&mut table, k, parse_value(v))?;
         }
-        let s: Scenario = from_table(table, "")?;
+        let s: Scenario = from_table(table.clone(), "")?;
+        s.check_model_keys(table.contains_key("vehicle"), "")?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// `vehicle.*` describes the analytic models, `parts.*` and `components` the
+    /// multibody one: mixing them is a mistake, not something to ignore.
+    pub fn check_model_keys(&self, has_vehicle: bool, prefix: &str) -> Result<(), ScenarioError> {
+        let key = |k: &str| {
+            if prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
+        if self.model == ModelKind::Multibody && has_vehicle {
+            return Err(ScenarioError::Field {
+                key: key("vehicle"),
+                msg: "vehicle.* keys describe the analytic models; with model = multibody the parts come from the component file (change them with parts.<body>.<field>, for example parts.wheel1.mass)".into(),
+            });
+        }
+        Ok(())
     }
 
     pub fn validate(&self) -> Result<(), ScenarioError> {
@@ -494,6 +528,31 @@ impl Scenario {
                 "at most 20 km/h (5.5556 m/s) in magnitude",
             ));
         }
+        if self.model == ModelKind::Multibody {
+            if self.input.push.is_some() {
+                return Err(ScenarioError::Field {
+                    key: "input.push".into(),
+                    msg: "a push is not supported on model = multibody yet (use nonlinear)".into(),
+                });
+            }
+            self.multibody_tree()?;
+        } else if let Some(body) = self.parts.keys().next() {
+            return Err(ScenarioError::Field {
+                key: format!("parts.{body}"),
+                msg: format!(
+                    "parts.* change the component file of model = multibody; this scenario has model = {}",
+                    self.model.name()
+                ),
+            });
+        } else if self.components.is_some() {
+            return Err(ScenarioError::Field {
+                key: "components".into(),
+                msg: format!(
+                    "a component file is for model = multibody; this scenario has model = {}",
+                    self.model.name()
+                ),
+            });
+        }
         let dt = self.output.dt;
         if !(dt.is_finite() && dt > 0.0 && t_end / dt <= 1e7) {
             return Err(ScenarioError::range(
@@ -509,10 +568,11 @@ impl Scenario {
     /// linear model: (the design model, its state space, the gains).
     pub fn lqr_design(&self) -> Result<(Planar, StateSpace, lqr::Lqr), ScenarioError> {
         let c = &self.control;
-        let planar = Planar::new(
-            c.design_vehicle.as_ref().unwrap_or(&self.vehicle),
-            self.input.beta,
-        );
+        let planar = match (&c.design_vehicle, self.model) {
+            (Some(v), _) => Planar::new(v, self.input.beta),
+            (None, ModelKind::Multibody) => self.multibody_tree()?.1,
+            (None, _) => Planar::new(&self.vehicle, self.input.beta),
+        };
         let ss = StateSpace::new(&planar);
         let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
         let design = lqr::design(&ss.a, &ss.b.column(0).into_owned(), &q, c.r).map_err(|e| {
@@ -533,7 +593,13 @@ impl Scenario {
         if let Some(p) = self.input.push {
             corners.extend([p.t0, p.t0 + p.duration]);
         }
-        let planar = Planar::new(&self.vehicle, self.input.beta);
+        let (planar, tree) = match self.model {
+            ModelKind::Multibody => {
+                let (tree, planar) = self.multibody_tree()?;
+                (planar, Some(Arc::new(tree)))
+            }
+            _ => (Planar::new(&self.vehicle, self.input.beta), None),
+        };
         let mut setup = Setup {
             model: self.model,
             planar,
@@ -552,6 +618,7 @@ impl Scenario {
             com_distance: self.vehicle.com_distance,
             push: self.input.push,
             control: None,
+            multibody: tree,
         };
         if self.control.kind == ControlKind::Lqr {
             let c = &self.control;
@@ -569,7 +636,7 @@ impl Scenario {
                 mass: design_planar.k.a,
                 g: planar.g,
                 beta: planar.beta,
-                nonlinear: self.model == ModelKind::Nonlinear,
+                nonlinear: self.model != ModelKind::Linear,
             };
             setup.control = Some(ctrl);
             let governed = crate::control::govern(&setup);
@@ -580,6 +647,120 @@ impl Scenario {
         }
         setup.corners.sort_by(f64::total_cmp);
         Ok(setup)
+    }
+}
+
+impl Scenario {
+    /// The component file this scenario names (parsed once per process and path).
+    pub fn component_file(&self) -> Result<Arc<ComponentFile>, ScenarioError> {
+        load_components(self.components.as_deref())
+    }
+
+    /// The scenario as JSON, as files and outputs echo it: without `vehicle` on the
+    /// multibody model, whose parts come from its component file.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("a scenario is plain data");
+        if self.model == ModelKind::Multibody
+            && let Some(o) = v.as_object_mut()
+        {
+            o.remove("vehicle");
+        }
+        v
+    }
+
+    /// The scenario as a TOML file that reproduces it (`--out DIR/scenario.toml`).
+    pub fn to_toml(&self) -> Result<String, String> {
+        let mut t = toml::Table::try_from(self).map_err(|e| e.to_string())?;
+        if self.model == ModelKind::Multibody {
+            t.remove("vehicle");
+        }
+        toml::to_string(&t).map_err(|e| e.to_string())
+    }
+
+    /// The planar cart–pendulum of this scenario: the vehicle's, or for the multibody
+    /// model its tree's lumped equivalent.
+    pub fn planar(&self) -> Result<Planar, ScenarioError> {
+        match self.model {
+            ModelKind::Multibody => Ok(self.multibody_tree()?.1),
+            _ => Ok(Planar::new(&self.vehicle, self.input.beta)),
+        }
+    }
+
+    /// The multibody tree for this scenario's parts and β, and its lumped planar
+    /// equivalent (φ = θ + the pendulum's centre-of-mass angle at θ = 0).
+    pub fn multibody_tree(&self) -> Result<(multibody::Model, Planar), ScenarioError> {
+        let mut file = (*self.component_file()?).clone();
+        file.apply_parts(&self.parts)
+            .map_err(|msg| ScenarioError::Field {
+                key: "parts".into(),
+                msg,
+            })?;
+        let name = self
+            .components
+            .clone()
+            .unwrap_or_else(|| multibody::file::SEED_TRANSPORTER_NAME.into());
+        let tree =
+            multibody::Model::build(&file, self.input.beta).map_err(|e| ScenarioError::Field {
+                key: "components".into(),
+                msg: format!("{name}: {e}"),
+            })?;
+        let l = tree.lumped();
+        let planar = Planar {
+            k: crate::vehicle::Constants {
+                a: l.a,
+                b: l.b,
+                c: l.c,
+            },
+            g: tree.gravity,
+            beta: l.com_angle,
+        };
+        Ok((tree, planar))
+    }
+}
+
+/// Makes a relative `components` path in a file relative to that file's directory.
+pub fn rebase_components(table: &mut toml::Table, dir: &Path) {
+    if let Some(toml::Value::String(p)) = table.get_mut("components")
+        && Path::new(p.as_str()).is_relative()
+        && !dir.as_os_str().is_empty()
+    {
+        *p = dir.join(&*p).display().to_string();
+    }
+}
+
+/// Parses a component file once per process (sweeps build a tree per variant).
+pub fn load_components(path: Option<&str>) -> Result<Arc<ComponentFile>, ScenarioError> {
+    static CACHE: OnceLock<Mutex<HashMap<String, Arc<ComponentFile>>>> = OnceLock::new();
+    let key = path.unwrap_or("").to_string();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(f) = cache.lock().map_err(|_| poisoned())?.get(&key) {
+        return Ok(f.clone());
+    }
+    let file = match path {
+        None => ComponentFile::parse(
+            multibody::file::SEED_TRANSPORTER,
+            multibody::file::SEED_TRANSPORTER_NAME,
+        )?,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
+                path: p.into(),
+                msg: e.to_string(),
+            })?;
+            ComponentFile::parse(&text, p)?
+        }
+    };
+    let file = Arc::new(file);
+    cache
+        .lock()
+        .map_err(|_| poisoned())?
+        .insert(key, file.clone());
+    Ok(file)
+}
+
+fn poisoned() -> ScenarioError {
+    ScenarioError::Field {
+        key: "components".into(),
+        msg: "the component file cache is unusable after an earlier failure".into(),
     }
 }
 

@@ -8,6 +8,7 @@
 use crate::control::closed_loop::Controller;
 use crate::input::Force;
 use crate::model::linear::Linear;
+use crate::model::multibody::{self, Reduced};
 use crate::model::nonlinear::Nonlinear;
 use crate::model::{Accel, Driven, ModelKind, Planar, Push};
 use crate::ode::{
@@ -16,6 +17,7 @@ use crate::ode::{
 };
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
+use std::sync::Arc;
 
 /// When the rider counts as fallen. Both are two-sided (the seed states them forward only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -85,6 +87,8 @@ pub struct Setup {
     pub com_distance: f64,
     pub push: Option<Push>,
     pub control: Option<Controller>,
+    /// The built tree when `model` is `Multibody` (then `planar` is its lumped equivalent).
+    pub multibody: Option<Arc<multibody::Model>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -186,6 +190,8 @@ struct RunEvents<'a> {
     offset: f64,
     x_max: f64,
     control: Option<&'a Controller>,
+    /// The multibody tree under the `handlebar` rule: the handlebar body's own angle.
+    handlebar: Option<&'a multibody::Model>,
 }
 
 impl<'a> RunEvents<'a> {
@@ -224,6 +230,10 @@ impl<'a> RunEvents<'a> {
             },
             x_max: setup.x_max.unwrap_or(f64::INFINITY),
             control: setup.control.as_ref(),
+            handlebar: match setup.stop {
+                StopRule::Handlebar => setup.multibody.as_deref(),
+                StopRule::Theta => None,
+            },
         }
     }
 }
@@ -235,10 +245,18 @@ impl Events<4> for RunEvents<'_> {
     #[inline]
     fn value(&self, i: usize, t: f64, y: &State<4>, dydt: &State<4>) -> f64 {
         // The three every run has sit at fixed indices, so the hot path needs no lookup.
-        match i {
-            0 => y[2] + self.offset - FRAC_PI_2,
-            1 => y[2] + self.offset + FRAC_PI_2,
-            2 => dydt[1],
+        match (i, self.handlebar) {
+            (0 | 1, Some(m)) => {
+                let lean = m.handlebar_angle(y[0], y[2]);
+                if i == 0 {
+                    lean - FRAC_PI_2
+                } else {
+                    lean + FRAC_PI_2
+                }
+            }
+            (0, None) => y[2] + self.offset - FRAC_PI_2,
+            (1, None) => y[2] + self.offset + FRAC_PI_2,
+            (2, _) => dydt[1],
             _ => self.extra(i, t, y),
         }
     }
@@ -404,10 +422,34 @@ impl Setup {
         Ok((run, out))
     }
 
+    /// Every body's world pose (position, unit quaternion w, x, y, z) at each sample;
+    /// None unless the model is multibody.
+    pub fn poses(&self, samples: &[Sample]) -> Option<Vec<multibody::PoseRow>> {
+        let tree = self.multibody.as_deref()?;
+        let reduced = Reduced::new(tree);
+        Some(
+            samples
+                .iter()
+                .map(|s| {
+                    let mut out = Vec::with_capacity(tree.bodies.len());
+                    reduced.poses(&s.y, &mut out);
+                    (s.t, out)
+                })
+                .collect(),
+        )
+    }
+
     fn solve(&self, samples: Option<SampleSink<'_>>) -> Result<Run, SolveError> {
         match self.model {
             ModelKind::Linear => self.solve_with(Linear::new(&self.planar), samples),
             ModelKind::Nonlinear => self.solve_with(Nonlinear::new(&self.planar), samples),
+            ModelKind::Multibody => {
+                let tree = self
+                    .multibody
+                    .as_deref()
+                    .expect("a multibody setup carries its tree (Scenario::setup)");
+                self.solve_with(Reduced::new(tree), samples)
+            }
         }
     }
 
@@ -420,7 +462,7 @@ impl Setup {
         if self.control.is_none() && self.push.is_none() {
             return self.solve_system(sys, samples);
         }
-        let nonlinear = self.model == ModelKind::Nonlinear;
+        let nonlinear = self.model != ModelKind::Linear;
         let sys = sys
             .with_push(self.push, self.com_distance, nonlinear)
             .with_beta(self.planar.beta)

@@ -1,4 +1,5 @@
-//! A solve allocates nothing: counted by a global allocator. One test in this binary,
+//! A solve allocates nothing (the multibody one: its workspace, once): counted by a
+//! global allocator. One test in this binary,
 //! so no other thread allocates while it counts.
 
 use dicycle::input::Force;
@@ -90,4 +91,40 @@ fn a_solve_does_not_allocate() {
         "heap allocations during {} solves",
         setups.len()
     );
+
+    // Multibody: the right-hand side allocates nothing; a solve allocates only its
+    // workspace (made once, whatever the length of the run).
+    use dicycle::model::Accel;
+    let mut s = Scenario::default();
+    s.model = ModelKind::Multibody;
+    s.input.force = forces[0].clone();
+    s.input.beta = 0.01;
+    s.initial.theta = 0.24;
+    s.stop.rule = StopRule::Handlebar;
+    s.solver.rtol = 1e-5;
+    let setup = s.setup().unwrap();
+    let tree = setup.multibody.as_deref().unwrap();
+    let reduced = dicycle::model::multibody::Reduced::new(tree);
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for k in 0..1000 {
+        let y = dicycle::ode::State::<4>::new(0.001 * k as f64, 1.0, 0.2, -0.1);
+        acc += reduced.accel(&y, 100.0).0;
+    }
+    std::hint::black_box(acc);
+    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "multibody rhs");
+    let count = |setup: &dicycle::sim::Setup| {
+        let before = ALLOCS.load(Ordering::SeqCst);
+        let run = setup.run().unwrap();
+        (ALLOCS.load(Ordering::SeqCst) - before, run.stats.rhs_evals)
+    };
+    let (short, evals_short) = count(&setup);
+    s.solver.rtol = 1e-12;
+    let (long, evals_long) = count(&s.setup().unwrap());
+    assert!(evals_long > 2 * evals_short);
+    assert_eq!(
+        short, long,
+        "allocations independent of the number of steps"
+    );
+    assert!(short <= 16, "{short} allocations for the workspace");
 }

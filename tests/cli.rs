@@ -290,3 +290,164 @@ fn control_commands_and_their_bad_input() {
     let csv = std::fs::read_to_string(dir.join("robustness.csv")).unwrap();
     assert_eq!(csv.lines().count(), 21);
 }
+
+fn root(p: &str) -> String {
+    format!("{}/{p}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn inspect_prints_bodies_and_the_lumped_equivalent() {
+    let (code, stdout, stderr) = dicycle(&["inspect", "--format", "json", "--beta", "0.01"]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["total_mass"], 97.5);
+    assert_eq!(v["bodies"].as_array().unwrap().len(), 9);
+    let wheel = &v["bodies"][1];
+    assert_eq!(wheel["name"], "wheel1");
+    let iyy = wheel["inertia"][1][1].as_f64().unwrap();
+    assert!(
+        (iyy - 0.5 * 15.0 * 0.127 * 0.127).abs() < 1e-15,
+        "½ m r²: {iyy}"
+    );
+    let l = &v["lumped"];
+    assert!((l["A"].as_f64().unwrap() - 112.5).abs() < 1e-12);
+    assert!((l["B"].as_f64().unwrap() - 61.75).abs() < 1e-12);
+    assert!((l["C"].as_f64().unwrap() - 81.5000375).abs() < 1e-12);
+    assert_eq!(v["units"]["lumped.A"], "kg");
+    let file = root("models/analytic-equivalent.toml");
+    let (code, stdout, _) = dicycle(&["inspect", &file]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("A = 96.000124000 kg"), "{stdout}");
+    assert!(stdout.contains("total mass   96.0 kg"), "{stdout}");
+    let (code, stdout, _) = dicycle(&["inspect", "--set", "parts.wheel1.mass=20kg"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("total mass   102.5 kg"), "{stdout}");
+}
+
+#[test]
+fn multibody_simulate_writes_poses() {
+    let dir = std::env::temp_dir().join(format!("dicycle-mb-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display().to_string();
+    let fig11 = root("scenarios/fig11-simulationx-initial.toml");
+    let (code, stdout, stderr) = dicycle(&[
+        "simulate",
+        "--scenario",
+        &fig11,
+        "--format",
+        "json",
+        "--out",
+        &d,
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["model"], "multibody");
+    assert_eq!(v["scenario"]["stop"]["rule"], "handlebar");
+    let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let mut lines = poses.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "t [s]");
+    assert_eq!(
+        &header[1..8],
+        [
+            "base.x [m]",
+            "base.y [m]",
+            "base.z [m]",
+            "base.qw [1]",
+            "base.qx [1]",
+            "base.qy [1]",
+            "base.qz [1]"
+        ]
+    );
+    assert_eq!(header.len(), 1 + 7 * 9);
+    let traj = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    assert_eq!(
+        traj.lines().count(),
+        poses.lines().count(),
+        "one pose row per sample"
+    );
+    // The base sits at (x, 0, R); every quaternion has unit norm.
+    for (p, t) in lines.zip(traj.lines().skip(1)) {
+        let p: Vec<f64> = p.split(',').map(|x| x.parse().unwrap()).collect();
+        let t: Vec<f64> = t.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(p[0], t[0]);
+        assert!((p[1] - t[1]).abs() < 1e-15 && (p[3] - 0.127).abs() < 1e-15);
+        for b in 0..9 {
+            let q = &p[1 + 7 * b + 3..1 + 7 * b + 7];
+            assert!((q.iter().map(|c| c * c).sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+    }
+    let bodies: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bodies.json")).unwrap()).unwrap();
+    assert_eq!(bodies["bodies"][0]["shape"]["kind"], "cuboid");
+    // scenario.toml reproduces the run, component file included.
+    let s = dir.join("scenario.toml").display().to_string();
+    let again: serde_json::Value =
+        serde_json::from_str(&dicycle(&["simulate", "--scenario", &s, "--format", "json"]).1)
+            .unwrap();
+    assert_eq!(again["end"], v["end"]);
+}
+
+#[test]
+fn multibody_bad_input_exits_2() {
+    assert_bad_input(
+        &[
+            "simulate",
+            "--model",
+            "multibody",
+            "--set",
+            "vehicle.user_mass=80",
+        ],
+        "vehicle",
+    );
+    assert_bad_input(
+        &[
+            "simulate",
+            "--model",
+            "multibody",
+            "--set",
+            "parts.wheel1.lx=0.1",
+        ],
+        "parts.wheel1.lx",
+    );
+    assert_bad_input(
+        &[
+            "simulate",
+            "--model",
+            "multibody",
+            "--set",
+            "parts.wheel1.mass=-3",
+        ],
+        "body wheel1.mass",
+    );
+    assert_bad_input(
+        &["simulate", "--set", "parts.wheel1.mass=3"],
+        "parts.wheel1",
+    );
+    assert_bad_input(
+        &[
+            "simulate",
+            "--model",
+            "multibody",
+            "--components",
+            "/nonexistent/x.toml",
+        ],
+        "/nonexistent/x.toml",
+    );
+    let text = std::fs::read_to_string(root("models/seed-transporter.toml")).unwrap();
+    let cyc = tmp(
+        "cycle.toml",
+        &text.replace(
+            "name = \"base\"\nparent = \"ground\"",
+            "name = \"base\"\nparent = \"head\"",
+        ),
+    );
+    assert_bad_input(
+        &["simulate", "--model", "multibody", "--components", &cyc],
+        "cycle",
+    );
+    assert_bad_input(&["inspect", &cyc], "body base.parent");
+    let typo = tmp("typo.toml", &text.replacen("mass = 5.0", "mas = 5.0", 1));
+    assert_bad_input(&["inspect", &typo], "mas");
+    assert_bad_input(&["inspect", "--set", "vehicle.user_mass=3"], "parts.");
+}

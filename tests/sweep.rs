@@ -28,7 +28,9 @@ fn study_file(name: &str) -> PathBuf {
 #[test]
 fn table5_iteration1_matches_the_reference() {
     let reference = load_json("reference_table5_iter1.json");
+    // The reference is the analytic model (tools/reference_sweep.py).
     let sets = [
+        ("model".to_string(), "nonlinear".to_string()),
         ("solver.rtol".to_string(), "1e-11".to_string()),
         ("solver.atol".to_string(), "1e-14".to_string()),
     ];
@@ -301,9 +303,9 @@ fn table4_boundaries_are_the_physical_ones() {
 fn bundled_studies_pin_model_and_stop_rule() {
     for (file, model, rule) in [
         ("table4.toml", "linear", "theta"),
-        ("table5-iteration1.toml", "nonlinear", "handlebar"),
-        ("table5-iteration2.toml", "nonlinear", "handlebar"),
-        ("beta-effect.toml", "nonlinear", "handlebar"),
+        ("table5-iteration1.toml", "multibody", "handlebar"),
+        ("table5-iteration2.toml", "multibody", "handlebar"),
+        ("beta-effect.toml", "multibody", "handlebar"),
     ] {
         let text = std::fs::read_to_string(study_file(file)).unwrap();
         assert!(

@@ -1,11 +1,13 @@
 //! Right-hand sides of the analytic models, state `y = [x, ẋ, θ, θ̇]`.
 //!
 //! - [`nonlinear`]: seed eq. (A) and (B), a 2×2 mass-matrix system per evaluation;
-//! - [`linear`]: eq. (9) and (10), its state-space form, exact solution, trim.
+//! - [`linear`]: eq. (9) and (10), its state-space form, exact solution, trim;
+//! - [`multibody`]: the SimulationX vehicle from parts and joints (seed Sec. 3.5).
 //!
 //! θ and β enter both only through φ = θ + β (see `docs/model.md`).
 
 pub mod linear;
+pub mod multibody;
 pub mod nonlinear;
 
 use crate::control::closed_loop::Controller;
@@ -22,6 +24,8 @@ pub enum ModelKind {
     /// Seed eq. (A)–(B).
     #[default]
     Nonlinear,
+    /// The SimulationX model of seed Sec. 3.5, built from a component file.
+    Multibody,
 }
 
 impl ModelKind {
@@ -29,6 +33,7 @@ impl ModelKind {
         match self {
             ModelKind::Linear => "linear",
             ModelKind::Nonlinear => "nonlinear",
+            ModelKind::Multibody => "multibody",
         }
     }
 }

@@ -8,6 +8,8 @@ use crate::sim::{Run, Sample};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
+pub mod multibody;
+
 /// Shortest round-trip text of a number, as serde_json writes it (ryu), so that CSV
 /// and JSON show the same digits: 0.24, 200.0, 1e300.
 pub fn fmt_num(v: f64) -> String {
@@ -66,7 +68,7 @@ pub fn run_json(scenario: &Scenario, run: &Run) -> Value {
         },
         "closed_loop": run.closed_loop,
         "units": units_map(RUN_UNITS),
-        "scenario": serde_json::to_value(scenario).expect("a scenario is plain data"),
+        "scenario": scenario.to_json(),
         "version": crate::VERSION,
     })
 }
@@ -157,8 +159,10 @@ pub fn trajectory_csv(samples: &[Sample]) -> String {
 }
 
 /// `dicycle linearize --format json`.
-pub fn linearize_json(scenario: &Scenario) -> Value {
-    let p = Planar::new(&scenario.vehicle, scenario.input.beta);
+/// `linearize --format json` for the planar model `p` of `scenario` (its vehicle, or a
+/// multibody tree's lumped equivalent: [`Scenario::planar`]).
+pub fn linearize_json(scenario: &Scenario, p: &Planar) -> Value {
+    let p = *p;
     let ss = StateSpace::new(&p);
     let rows = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Value {
         (0..r)
@@ -178,6 +182,10 @@ pub fn linearize_json(scenario: &Scenario) -> Value {
         "trim_force_nonlinear": tn.force,
         "trim_acceleration_nonlinear": tn.acceleration,
         "constants": serde_json::to_value(p.k).expect("plain data"),
+        "constants_from": match scenario.model {
+            crate::model::ModelKind::Multibody => "the multibody tree's lumped equivalent (dicycle inspect)",
+            _ => "vehicle.*",
+        },
         "beta": p.beta,
         "units": units_map(&[
             ("A", "SI per state (1/s, 1/s^2 ...)"),
@@ -197,8 +205,8 @@ pub fn linearize_json(scenario: &Scenario) -> Value {
 }
 
 /// `dicycle linearize --format table`.
-pub fn linearize_table(scenario: &Scenario) -> String {
-    let v = linearize_json(scenario);
+pub fn linearize_table(scenario: &Scenario, p: &Planar) -> String {
+    let v = linearize_json(scenario, p);
     let mut s = String::new();
     let num = |x: &Value| x.as_f64().unwrap_or(f64::NAN);
     let _ = writeln!(
@@ -209,8 +217,11 @@ pub fn linearize_table(scenario: &Scenario) -> String {
     let k = &v["constants"];
     let _ = writeln!(
         s,
-        "constants   A = {} kg, B = {} kg*m, C = {} kg*m^2",
-        k["A"], k["B"], k["C"]
+        "constants   A = {} kg, B = {} kg*m, C = {} kg*m^2 (from {})",
+        k["A"],
+        k["B"],
+        k["C"],
+        v["constants_from"].as_str().unwrap_or("")
     );
     let rows = |m: &Value| -> String {
         let row = |r: &Value| {

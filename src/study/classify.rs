@@ -80,7 +80,7 @@ pub fn bisect(
 ) -> Result<Boundary, String> {
     let eval = |v: f64| -> Result<bool, String> {
         let mut s = study.base.clone();
-        param.apply(&mut s, v)?;
+        param.apply(&study.axes[0].key, &mut s, v)?;
         s.validate().map_err(|e| e.to_string())?;
         let run = s
             .setup()

@@ -150,7 +150,12 @@ impl Study {
         sets: &[(String, String)],
     ) -> Result<Study, StudyError> {
         let mut base = match table.remove("scenario_file") {
-            Some(toml::Value::String(p)) => scenario::read_table(&dir.join(p))?,
+            Some(toml::Value::String(p)) => {
+                let path = dir.join(p);
+                let mut t = scenario::read_table(&path)?;
+                scenario::rebase_components(&mut t, path.parent().unwrap_or(dir));
+                t
+            }
             Some(_) => return Err(bad("scenario_file", "expected a path string")),
             None => toml::Table::new(),
         };
@@ -158,6 +163,8 @@ impl Study {
             let toml::Value::Table(inline) = v else {
                 return Err(bad("scenario", "expected a table"));
             };
+            let mut inline = inline;
+            scenario::rebase_components(&mut inline, dir);
             for (k, v) in inline {
                 base.insert(k, v);
             }
@@ -171,7 +178,9 @@ impl Study {
             };
             scenario::set_key(target, k, scenario::parse_value(v))?;
         }
+        let has_vehicle = base.contains_key("vehicle");
         let base: Scenario = scenario::from_table(base, "scenario")?;
+        base.check_model_keys(has_vehicle, "scenario")?;
         base.validate()?;
 
         let name = take_str(&mut table, "name")?.unwrap_or_default();
@@ -283,6 +292,19 @@ impl Study {
             .collect::<Result<Vec<_>, _>>()?;
         if axes.is_empty() {
             return Err(bad("vary", "empty: a study varies at least one key"));
+        }
+        let multibody = base.model == ModelKind::Multibody
+            || axes
+                .iter()
+                .any(|a| a.models.contains(&ModelKind::Multibody));
+        if let Some(a) = axes
+            .iter()
+            .find(|a| multibody && matches!(a.target, Target::Param(p) if p.is_vehicle()))
+        {
+            return Err(bad(
+                &format!("vary.{}", a.key),
+                "vehicle.* keys describe the analytic models and do nothing on model = multibody; vary parts.<body>.<field> instead (for example parts.wheel1.mass)",
+            ));
         }
         let study = Study {
             name,
@@ -404,7 +426,9 @@ impl Study {
         for (a, &i) in self.axes.iter().zip(idx) {
             match a.target {
                 Target::Model => s.model = a.models[i],
-                Target::Param(p) => p.apply(&mut s, a.values[i]).map_err(|e| bad(&a.key, e))?,
+                Target::Param(p) => p
+                    .apply(&a.key, &mut s, a.values[i])
+                    .map_err(|e| bad(&a.key, e))?,
             }
         }
         s.validate()?;
@@ -433,7 +457,7 @@ impl Study {
             "mode": self.mode,
             "max_variants": self.max_variants,
             "variants": self.count(),
-            "scenario": self.base,
+            "scenario": self.base.to_json(),
             "vary": axes,
             "constraints": self.constraints.iter().map(|c| c.text.clone()).collect::<Vec<_>>(),
             "objective": self.objective.map(|o| format!("{} {}", if o.maximize { "maximize" } else { "minimize" }, o.metric.path())),

@@ -101,14 +101,24 @@ fn variables(
         .collect();
     let find = |p: Param| ranged.iter().find(|(_, q)| *q == p).map(|(i, _)| *i);
     let lean = (find(Param::Theta0), find(Param::Beta));
-    let fused = study.base.stop.rule == StopRule::Handlebar && lean.0.is_some() && lean.1.is_some();
+    // Under `handlebar`, θ0 and β enter only as θ0 + β: exactly for the analytic models,
+    // and for a tree whose lean-joint masses all hang on the handlebar.
+    let symmetric = study.base.model != crate::model::ModelKind::Multibody
+        || study
+            .base
+            .multibody_tree()
+            .is_ok_and(|(tree, _)| tree.beta_symmetric);
+    let fused = study.base.stop.rule == StopRule::Handlebar
+        && symmetric
+        && lean.0.is_some()
+        && lean.1.is_some();
     for &(i, p) in &ranged {
         let r = study.axes[i].range.as_ref().expect("ranged");
         if fused && (p == Param::Theta0 || p == Param::Beta) {
             continue;
         }
         vars.push(Variable {
-            name: p.key().into(),
+            name: study.axes[i].key.clone(),
             lower: r.from,
             upper: r.to,
             step: r.step,
@@ -150,7 +160,7 @@ fn variables(
 fn apply(vars: &[Variable], x: &[f64], s: &mut Scenario) -> Result<(), String> {
     for (v, &xi) in vars.iter().zip(x) {
         match &v.kind {
-            Kind::Param(p) => p.apply(s, xi)?,
+            Kind::Param(p) => p.apply(&v.name, s, xi)?,
             Kind::LeanSum { beta0, theta, beta } => {
                 let th = (xi - beta0).clamp(theta.0, theta.1);
                 let b = (xi - th).clamp(beta.0, beta.1);
@@ -378,11 +388,11 @@ fn search(
     let x0: Vec<f64> = vars
         .iter()
         .map(|v| match &v.kind {
-            Kind::Param(p) => study
+            Kind::Param(_) => study
                 .axes
                 .iter()
                 .zip(&idx)
-                .find(|(a, _)| a.target == Target::Param(*p))
+                .find(|(a, _)| a.key == v.name)
                 .map(|(a, &i)| a.values[i])
                 .unwrap_or(0.0),
             Kind::LeanSum { .. } => base.initial.theta + base.input.beta,
@@ -409,11 +419,11 @@ fn search(
     let x_of = |idx: &[usize]| -> Vec<f64> {
         vars.iter()
             .map(|v| match &v.kind {
-                Kind::Param(p) => study
+                Kind::Param(_) => study
                     .axes
                     .iter()
                     .zip(idx)
-                    .find(|(a, _)| a.target == Target::Param(*p))
+                    .find(|(a, _)| a.key == v.name)
                     .map(|(a, &i)| a.values[i])
                     .unwrap_or(0.0),
                 Kind::LeanSum { .. } => {

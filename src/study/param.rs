@@ -2,6 +2,7 @@
 //! typed setter, so that a variant is a few field writes, not a TOML round trip.
 
 use crate::input::Force;
+use crate::model::multibody::file::PART_FIELDS;
 use crate::scenario::Scenario;
 use crate::units::Dim;
 
@@ -31,6 +32,9 @@ pub enum Param {
     Rtol,
     Atol,
     Dt,
+    /// `parts.<body>.<field>` of the multibody model: the field, by its index in
+    /// [`PART_FIELDS`]; the body is the rest of the key.
+    Part(u8),
 }
 
 const ALL: [(Param, &str, Dim); 23] = [
@@ -59,16 +63,43 @@ const ALL: [(Param, &str, Dim); 23] = [
     (Param::Dt, "output.dt", Dim::Time),
 ];
 
+/// `parts.<body>.<field>` → (body, field index).
+fn part_key(key: &str) -> Option<(&str, u8)> {
+    let rest = key.strip_prefix("parts.")?;
+    let (body, field) = rest.rsplit_once('.')?;
+    let i = PART_FIELDS.iter().position(|(n, _)| *n == field)?;
+    (!body.is_empty()).then_some((body, i as u8))
+}
+
 impl Param {
     pub fn from_key(key: &str) -> Option<Param> {
+        if let Some((_, i)) = part_key(key) {
+            return Some(Param::Part(i));
+        }
         ALL.iter().find(|(_, k, _)| *k == key).map(|(p, _, _)| *p)
     }
 
     pub fn keys() -> impl Iterator<Item = &'static str> {
-        ALL.iter().map(|(_, k, _)| *k)
+        ALL.iter()
+            .map(|(_, k, _)| *k)
+            .chain(std::iter::once("parts.<body>.<field>"))
     }
 
+    /// The key; for a part, without its body (`parts.<body>.mass`).
     pub fn key(self) -> &'static str {
+        if let Param::Part(i) = self {
+            return match PART_FIELDS[i as usize].0 {
+                "mass" => "parts.<body>.mass",
+                "radius" => "parts.<body>.radius",
+                "height" => "parts.<body>.height",
+                "lx" => "parts.<body>.lx",
+                "ly" => "parts.<body>.ly",
+                "lz" => "parts.<body>.lz",
+                "ixx" => "parts.<body>.ixx",
+                "iyy" => "parts.<body>.iyy",
+                _ => "parts.<body>.izz",
+            };
+        }
         ALL.iter()
             .find(|(p, _, _)| *p == self)
             .map(|(_, k, _)| *k)
@@ -76,6 +107,9 @@ impl Param {
     }
 
     pub fn dim(self) -> Dim {
+        if let Param::Part(i) = self {
+            return PART_FIELDS[i as usize].1;
+        }
         ALL.iter()
             .find(|(p, _, _)| *p == self)
             .map(|(_, _, d)| *d)
@@ -86,8 +120,9 @@ impl Param {
         self.key().starts_with("vehicle.")
     }
 
-    /// Writes `v` (SI) into the scenario. Validation happens afterwards, as for files.
-    pub fn apply(self, s: &mut Scenario, v: f64) -> Result<(), String> {
+    /// Writes `v` (SI) into the scenario under its full `key` (which names the body of a
+    /// part). Validation happens afterwards, as for files.
+    pub fn apply(self, key: &str, s: &mut Scenario, v: f64) -> Result<(), String> {
         let f = &mut s.input.force;
         let missing = |what: &str, f: &Force| {
             let kind = match f {
@@ -141,6 +176,13 @@ impl Param {
             Param::Rtol => s.solver.rtol = v,
             Param::Atol => s.solver.atol = v,
             Param::Dt => s.output.dt = v,
+            Param::Part(_) => {
+                let (body, i) = part_key(key).ok_or("expected parts.<body>.<field>")?;
+                s.parts
+                    .entry(body.to_string())
+                    .or_default()
+                    .set(PART_FIELDS[i as usize].0, v)?;
+            }
         }
         Ok(())
     }
