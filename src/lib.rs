@@ -6,10 +6,13 @@
 //! - [`units`]: quantities typed by people (`5deg`, `20 km/h`) into SI;
 //! - [`vehicle`]: physical parameters, validation, the seed's constants A, B, C;
 //! - [`input`]: the thrust force F(t) (step, ramp, pulse, table);
-//! - [`model`]: right-hand sides (seed eq. A–B and 9–10), state space, exact solution, trim;
+//! - [`model`]: right-hand sides (seed eq. A–B and 9–10), state space, exact solution, trim,
+//!   and the multibody vehicle of seed Sec. 3.5 ([`model::multibody`]);
 //! - [`ode`]: the integrator (DP5(4), DOP853, dense output, events) — knows no Segways;
 //! - [`sim`]: a scenario's model + input + stop rules → a [`sim::Run`];
 //! - [`scenario`]: the TOML schema, `--set` overrides, validation;
+//! - [`control`]: the LQR balance and speed controller (seed Sec. 5.2);
+//! - [`study`]: sweeps, constraints, refinement, the optimiser;
 //! - [`output`]: JSON, CSV and tables of runs.
 //!
 //! The `dicycle` binary is a thin clap layer over these.

@@ -431,6 +431,11 @@ impl Scenario {
                 i.theta,
                 "|value| < pi/2 rad (the theta stop rule would end the run at once)",
             ),
+            StopRule::Handlebar if self.model == ModelKind::Multibody => (
+                // The handlebar body's own angle (θ + β for the seed's tree).
+                self.multibody_tree()?.0.handlebar_angle(i.x, i.theta),
+                "a handlebar angle |theta + beta| < pi/2 rad (the handlebar stop rule would end the run at once)",
+            ),
             StopRule::Handlebar => (
                 i.theta + beta,
                 "|value + input.beta| < pi/2 rad (the handlebar stop rule would end the run at once)",
@@ -674,6 +679,12 @@ impl Scenario {
         if self.model == ModelKind::Multibody {
             t.remove("vehicle");
         }
+        // The file lands elsewhere: a relative path would be read against its folder.
+        if let Some(p) = &self.components
+            && let Ok(abs) = std::path::absolute(p)
+        {
+            t.insert("components".into(), abs.display().to_string().into());
+        }
         toml::to_string(&t).map_err(|e| e.to_string())
     }
 
@@ -691,10 +702,7 @@ impl Scenario {
     pub fn multibody_tree(&self) -> Result<(multibody::Model, Planar), ScenarioError> {
         let mut file = (*self.component_file()?).clone();
         file.apply_parts(&self.parts)
-            .map_err(|msg| ScenarioError::Field {
-                key: "parts".into(),
-                msg,
-            })?;
+            .map_err(|(key, msg)| ScenarioError::Field { key, msg })?;
         let name = self
             .components
             .clone()

@@ -451,3 +451,47 @@ fn multibody_bad_input_exits_2() {
     assert_bad_input(&["inspect", &typo], "mas");
     assert_bad_input(&["inspect", "--set", "vehicle.user_mass=3"], "parts.");
 }
+
+#[test]
+fn relative_component_paths_survive_out_dir() {
+    let dir = std::env::temp_dir().join(format!("dicycle-rel-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "simulate",
+            "--model",
+            "multibody",
+            "--components",
+            "models/analytic-equivalent.toml",
+        ])
+        .args(["--force", "82", "--format", "json", "--out", &d])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let first: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = dir.join("scenario.toml").display().to_string();
+    let (code, stdout, stderr) = dicycle(&["simulate", "--scenario", &s, "--format", "json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let again: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(again["end"], first["end"]);
+}
+
+#[test]
+fn studies_take_multibody_in_model_lists() {
+    let study = tmp(
+        "models.toml",
+        "objective = \"maximize end.x\"\n[scenario]\nstop.rule = \"handlebar\"\ninput.beta = 0.01\ninitial.theta = 0.24\ninput.force = 294.4\n[vary]\nmodel = [\"nonlinear\", \"multibody\"]\n",
+    );
+    let (code, stdout, stderr) = dicycle(&["sweep", &study, "--format", "json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["counts"]["variants"], 2);
+    assert_eq!(v["best"]["model"], "multibody");
+}

@@ -356,7 +356,10 @@ fn bad_model_files_name_the_body_or_key() {
     let cases: Vec<(Edit, &[&str])> = vec![
         (
             Box::new(|f| body(f, "base").parent = "head".into()),
-            &["body base.parent", "cycle", "base -> head"],
+            &[
+                "body base.parent",
+                "cycle: base -> head -> torso -> handlebar1 -> base",
+            ],
         ),
         (
             Box::new(|f| body(f, "wheel1").parent = "axle".into()),
@@ -413,6 +416,17 @@ fn bad_model_files_name_the_body_or_key() {
         (
             Box::new(|f| f.rolling[0].radius = 0.2),
             &["rolling[0].radius", "would not touch"],
+        ),
+        (
+            Box::new(|f| body(f, "wheel2").joint.name = Some("revoluteJoint1".into())),
+            &[
+                "body wheel2.joint.name",
+                "already the joint of body \"wheel1\"",
+            ],
+        ),
+        (
+            Box::new(|f| body(f, "handlebar1").parent = "wheel1".into()),
+            &["bind.lean", "must ride on the translating part"],
         ),
         (
             Box::new(|f| f.bind.lean = "nope".into()),

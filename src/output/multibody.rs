@@ -95,6 +95,8 @@ pub fn inspect_json(source: &str, model: &Model) -> Value {
             "lumped.A": "kg", "lumped.B": "kg*m", "lumped.C": "kg*m^2",
             "lumped.pendulum_mass": "kg", "lumped.com_distance": "m", "lumped.com_angle": "rad",
             "lumped.M12_at_theta0": "kg*m",
+            "links.mass": "kg", "links.com": "m (link frame: the joint frame)",
+            "links.inertia_com": "kg*m^2 (about the link's centre of mass, link axes)",
         },
         "version": crate::VERSION,
     })
@@ -186,8 +188,9 @@ pub fn bodies_json(model: &Model) -> Value {
         "model": model.name,
         "bodies": model.bodies.iter().map(|b| json!({
             "name": b.name, "shape": shape_json(&b.shape), "color": b.color, "mass": b.mass,
+            "com": v3(&b.com),
         })).collect::<Vec<_>>(),
-        "frames": "x forward, y left, z up; each pose is the body's centroid frame",
+        "frames": "x forward, y left, z up; each pose is the body's frame: the shape's centroid (a general body's centre of mass is at com in it)",
         "version": crate::VERSION,
     })
 }

@@ -595,7 +595,7 @@ fn parse_axis(key: &str, v: toml::Value) -> Result<Axis, StudyError> {
         let toml::Value::Array(list) = v else {
             return Err(bad(
                 key,
-                "expected a list such as [\"linear\", \"nonlinear\"]",
+                "expected a list such as [\"linear\", \"nonlinear\", \"multibody\"]",
             ));
         };
         let models = list
@@ -603,9 +603,10 @@ fn parse_axis(key: &str, v: toml::Value) -> Result<Axis, StudyError> {
             .map(|m| match m.as_str() {
                 Some("linear") => Ok(ModelKind::Linear),
                 Some("nonlinear") => Ok(ModelKind::Nonlinear),
+                Some("multibody") => Ok(ModelKind::Multibody),
                 _ => Err(bad(
                     key,
-                    format!("{m}: expected \"linear\" or \"nonlinear\""),
+                    format!("{m}: expected \"linear\", \"nonlinear\" or \"multibody\""),
                 )),
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -103,11 +103,17 @@ fn variables(
     let lean = (find(Param::Theta0), find(Param::Beta));
     // Under `handlebar`, θ0 and β enter only as θ0 + β: exactly for the analytic models,
     // and for a tree whose lean-joint masses all hang on the handlebar.
-    let symmetric = study.base.model != crate::model::ModelKind::Multibody
+    let multibody = study.base.model == crate::model::ModelKind::Multibody
         || study
-            .base
-            .multibody_tree()
-            .is_ok_and(|(tree, _)| tree.beta_symmetric);
+            .axes
+            .iter()
+            .any(|a| a.models.contains(&crate::model::ModelKind::Multibody));
+    let symmetric = !multibody || {
+        let mut s = study.base.clone();
+        s.model = crate::model::ModelKind::Multibody;
+        s.multibody_tree()
+            .is_ok_and(|(tree, _)| tree.beta_symmetric)
+    };
     let fused = study.base.stop.rule == StopRule::Handlebar
         && symmetric
         && lean.0.is_some()

@@ -115,6 +115,16 @@ impl Model {
             if index(&b.name) != Some(i) {
                 return Err(err(key, "two bodies have this name"));
             }
+            if let Some(j) = &b.joint.name
+                && let Some(other) = file.bodies[..i]
+                    .iter()
+                    .find(|o| o.joint.name.as_ref() == Some(j))
+            {
+                return Err(err(
+                    format!("body {}.joint.name", b.name),
+                    format!("{j:?} is already the joint of body {:?}", other.name),
+                ));
+            }
         }
         let parents: Vec<Option<usize>> = file
             .bodies
@@ -300,10 +310,13 @@ impl Model {
             reduced: 1,
             ratio: 1.0,
         };
-        if links[lean].parent.is_none() {
+        if links[lean].parent != Some(translation) {
             return Err(err(
                 "bind.lean",
-                format!("joint {:?} must ride on the translating part", bind.lean),
+                format!(
+                    "joint {:?} must ride on the translating part {:?} (by fixed joints at most)",
+                    bind.lean, bind.translation
+                ),
             ));
         }
 
@@ -506,7 +519,7 @@ fn beta_symmetric(
 
 fn topological(file: &ComponentFile, parents: &[Option<usize>]) -> Result<Vec<usize>, ModelError> {
     let n = parents.len();
-    // Depth by walking up; a walk longer than n bodies is a cycle.
+    // Depth by walking up; a walk that meets a body twice is a cycle.
     let mut depth = vec![0usize; n];
     for (i, slot) in depth.iter_mut().enumerate() {
         let (mut j, mut d) = (i, 0);
@@ -514,11 +527,9 @@ fn topological(file: &ComponentFile, parents: &[Option<usize>]) -> Result<Vec<us
         while let Some(p) = parents[j] {
             d += 1;
             chain.push(file.bodies[p].name.as_str());
-            if d > n {
-                let start = chain
-                    .iter()
-                    .position(|c| *c == chain[chain.len() - 1])
-                    .unwrap_or(0);
+            // The first name seen twice closes the loop: report it once round.
+            let last = chain[chain.len() - 1];
+            if let Some(start) = chain[..chain.len() - 1].iter().position(|c| *c == last) {
                 return Err(err(
                     format!("body {}.parent", file.bodies[i].name),
                     format!("the parents form a cycle: {}", chain[start..].join(" -> ")),

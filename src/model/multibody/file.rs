@@ -329,25 +329,33 @@ fn unknown_field(field: &str) -> String {
 impl ComponentFile {
     pub fn parse(text: &str, name: &str) -> Result<ComponentFile, crate::scenario::ScenarioError> {
         let table = crate::scenario::parse_table(text, name)?;
-        crate::scenario::from_table(table, "").map_err(|e| match e {
+        crate::scenario::from_table(table, "components").map_err(|e| match e {
             crate::scenario::ScenarioError::Field { key, msg } => {
-                crate::scenario::ScenarioError::Field {
-                    key: format!("{name}: {key}"),
-                    msg,
-                }
+                let key = match key.strip_prefix("components") {
+                    Some("") => name.to_string(),
+                    Some(rest) => format!("{name}: {}", rest.trim_start_matches('.')),
+                    None => format!("{name}: {key}"),
+                };
+                crate::scenario::ScenarioError::Field { key, msg }
             }
             e => e,
         })
     }
 
-    /// Applies `parts.<body>.<field>` overrides; errors name the key.
-    pub fn apply_parts(&mut self, parts: &BTreeMap<String, PartOverride>) -> Result<(), String> {
+    /// Applies `parts.<body>.<field>` overrides; errors are (key, message).
+    pub fn apply_parts(
+        &mut self,
+        parts: &BTreeMap<String, PartOverride>,
+    ) -> Result<(), (String, String)> {
         for (body, o) in parts {
             let Some(b) = self.bodies.iter_mut().find(|b| &b.name == body) else {
                 let names: Vec<_> = self.bodies.iter().map(|b| b.name.as_str()).collect();
-                return Err(format!(
-                    "parts.{body}: no body named {body:?} in the component file (bodies: {})",
-                    names.join(", ")
+                return Err((
+                    format!("parts.{body}"),
+                    format!(
+                        "no body named {body:?} in the component file (bodies: {})",
+                        names.join(", ")
+                    ),
                 ));
             };
             for (field, &v) in &o.0 {
@@ -367,8 +375,11 @@ impl ComponentFile {
                             Shape::Cuboid(_) => ("cuboid", "lx, ly, lz"),
                             Shape::General(_) => ("general body", "ixx, iyy, izz"),
                         };
-                        return Err(format!(
-                            "parts.{body}.{field}: {body} is a {kind}, which has no {field} (it has mass, {has})"
+                        return Err((
+                            format!("parts.{body}.{field}"),
+                            format!(
+                                "{body} is a {kind}, which has no {field} (it has mass, {has})"
+                            ),
                         ));
                     }
                 };
