@@ -162,6 +162,8 @@ fn record(study: &Study, metrics: &[Metric], k: u64) -> Vec<String> {
 struct Tally<'a> {
     study: &'a Study,
     cols: &'a [String],
+    feasible_col: usize,
+    objective_col: Option<usize>,
     counts: Counts,
     best: Option<Best>,
     prev: Option<Vec<String>>,
@@ -190,20 +192,25 @@ impl Tally<'_> {
     fn add(&mut self, k: u64, rec: Vec<String>) {
         self.counts.variants += 1;
         let error = !rec[rec.len() - 1].is_empty();
-        let feasible = rec[self
-            .cols
-            .iter()
-            .position(|c| c == "feasible")
-            .expect("feasible column")]
-            == "true";
+        let feasible = rec[self.feasible_col] == "true";
         if error {
             self.counts.failed += 1;
         }
+        let boundaries = self.study.classify.is_some_and(|c| c.boundaries);
         if feasible {
             self.counts.feasible += 1;
-            if let Some(obj) = self.study.objective {
-                let score = obj.score(self.col(&rec, obj.metric.path()).unwrap_or(f64::NAN));
+            if let (Some(obj), Some(col)) = (self.study.objective, self.objective_col) {
+                let score = obj.score(rec[col].parse().unwrap_or(f64::NAN));
                 if self.best.as_ref().is_none_or(|b| score > b.score) {
+                    // The record moves into `best` unless the boundary scan needs it.
+                    if !boundaries {
+                        self.best = Some(Best {
+                            score,
+                            index: k,
+                            record: rec,
+                        });
+                        return;
+                    }
                     self.best = Some(Best {
                         score,
                         index: k,
@@ -212,7 +219,7 @@ impl Tally<'_> {
                 }
             }
         }
-        if self.study.classify.is_some_and(|c| c.boundaries) {
+        if boundaries {
             if let Some(prev) = &self.prev {
                 for ind in Indicator::ALL {
                     if let (Some(a), Some(b)) =
@@ -274,9 +281,12 @@ fn run_round(
     let cols = columns(study);
     let metrics = study.metric_columns();
     let total = study.count();
+    let position = |name: &str| cols.iter().position(|c| c == name);
     let mut tally = Tally {
         study,
         cols: &cols,
+        feasible_col: position("feasible").expect("feasible column"),
+        objective_col: study.objective.and_then(|o| position(o.metric.path())),
         counts: Counts::default(),
         best: None,
         prev: None,
