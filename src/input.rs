@@ -70,6 +70,35 @@ impl Affine {
 }
 
 impl Force {
+    /// A short human description with units: `step 82 N at 0 s`.
+    pub fn describe(&self) -> String {
+        let n = crate::output::fmt_num;
+        match self {
+            Force::Step { value, t0 } => format!("step {} N at {} s", n(*value), n(*t0)),
+            Force::Ramp { slope, t0, initial } => {
+                format!(
+                    "ramp {} N + {} N/s from {} s",
+                    n(*initial),
+                    n(*slope),
+                    n(*t0)
+                )
+            }
+            Force::Pulse {
+                value,
+                t0,
+                duration,
+            } => {
+                format!(
+                    "pulse {} N for {} s at {} s",
+                    n(*value),
+                    n(*duration),
+                    n(*t0)
+                )
+            }
+            Force::Table { points } => format!("table of {} points", points.len()),
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ForceError> {
         let err = |field: &str, value: f64, allowed| {
             Err(ForceError {

@@ -84,6 +84,9 @@ enum Command {
         /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Also draw x, theta and xdot against time into DIR/plot.svg and plot.png (needs --out).
+        #[arg(long, requires = "out")]
+        plot: bool,
     },
     /// Run a study: every variant in parallel, streamed to DIR/variants.csv.
     Sweep {
@@ -348,6 +351,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             target_speed,
             format,
             out,
+            plot,
         } => {
             let flags = [
                 ("model", &model),
@@ -384,6 +388,21 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 let toml = scenario.to_toml().map_err(Failure::Run)?;
                 write(&dir.join("scenario.toml"), &toml)?;
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                if plot {
+                    let title = format!(
+                        "{} model, F: {}, beta = {:.4} rad, theta0 = {:.4} rad, stop rule {}",
+                        scenario.model.name(),
+                        scenario.input.force.describe(),
+                        scenario.input.beta,
+                        scenario.initial.theta,
+                        scenario.stop.rule.name()
+                    );
+                    let svg = output::plot::trajectory_svg(&title, &samples, &run)
+                        .map_err(Failure::Run)?;
+                    write(&dir.join("plot.svg"), &svg)?;
+                    output::plot::trajectory_png(&dir.join("plot.png"), &title, &samples, &run)
+                        .map_err(Failure::Run)?;
+                }
                 if let (Some(tree), Some(rows)) = (&setup.multibody, setup.poses(&samples)) {
                     write(
                         &dir.join("poses.csv"),

@@ -9,6 +9,7 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 
 pub mod multibody;
+pub mod plot;
 
 /// Shortest round-trip text of a number, as serde_json writes it (ryu), so that CSV
 /// and JSON show the same digits: 0.24, 200.0, 1e300.
