@@ -98,6 +98,10 @@ enum Command {
         /// Carry on an interrupted sweep in --out DIR (the study must be unchanged).
         #[arg(long, requires = "out")]
         resume: bool,
+        /// Also draw the objective (or end.x) against the varied keys into DIR/sweep.svg,
+        /// sweep.png and, for two keys, heatmap.svg and heatmap.png.
+        #[arg(long, requires = "out")]
+        plot: bool,
         /// Override a study key (max_variants=…) or a base-scenario key (model=…, solver.rtol=…).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
@@ -326,6 +330,63 @@ fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
     Ok(Study::load(path, &sets)?)
 }
 
+/// The sweep plots, drawn from the variants.csv just written.
+fn plot_sweep(study: &Study, dir: &Path) -> Result<(), Failure> {
+    use dicycle::study::Target;
+    let path = dir.join("variants.csv");
+    let fail = |e: String| Failure::Run(format!("{}: {e}", path.display()));
+    let mut rdr = csv::Reader::from_path(&path).map_err(|e| fail(e.to_string()))?;
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| fail(e.to_string()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let rows: Vec<Vec<String>> = rdr
+        .records()
+        .map(|r| r.map(|r| r.iter().map(String::from).collect()))
+        .collect::<Result<_, _>>()
+        .map_err(|e| fail(e.to_string()))?;
+    let numeric: Vec<_> = study
+        .axes
+        .iter()
+        .filter_map(|a| match a.target {
+            Target::Param(p) => Some((a.key.clone(), p.dim().si_unit().to_string())),
+            Target::Model => None,
+        })
+        .collect();
+    if numeric.is_empty() || numeric.len() > 2 {
+        return Err(Failure::Input(format!(
+            "--plot draws studies with one or two varied numeric keys; this one has {}",
+            numeric.len()
+        )));
+    }
+    let metric = study
+        .objective
+        .map_or(dicycle::study::select::Metric::EndX, |o| o.metric);
+    let (axes, units): (Vec<String>, Vec<String>) = numeric.into_iter().unzip();
+    let title = if study.name.is_empty() {
+        "sweep"
+    } else {
+        &study.name
+    };
+    output::plot::sweep_png_svg(
+        dir,
+        &output::plot::SweepRows {
+            name: title,
+            header: &header,
+            rows: &rows,
+            axes: &axes,
+            metric: metric.path(),
+            unit: metric.dim().si_unit(),
+            axis_units: &units,
+            maximize: study.objective.is_none_or(|o| o.maximize),
+        },
+    )
+    .map_err(Failure::Run)?;
+    Ok(())
+}
+
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {
     output::prepare_out_dir(dir).map_err(Failure::Input)
 }
@@ -424,6 +485,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             study,
             out,
             resume,
+            plot,
             sets,
             format,
         } => {
@@ -442,6 +504,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let json = summary.to_json();
             if let Some(dir) = &out {
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                if plot {
+                    plot_sweep(&study, dir)?;
+                }
             }
             match format {
                 Format::Json => println!("{json:#}"),

@@ -85,3 +85,40 @@ fn plot_needs_out() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("--out"), "{stderr}");
 }
+
+#[test]
+fn sweep_plot_draws_every_variant_and_the_best() {
+    let dir = std::env::temp_dir().join(format!("dicycle-swplot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display().to_string();
+    let study = format!(
+        "{}/studies/table5-iteration1.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (code, stderr) = run(&[
+        "sweep",
+        &study,
+        "--out",
+        &d,
+        "--plot",
+        "--set",
+        "model=nonlinear",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let svg = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+    for label in ["input.force [N]", "end.x [m]", "Table 5, iteration 1"] {
+        assert!(svg.contains(label), "{label} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let best = format!(
+        "end.x = {:.4} m",
+        summary["best"]["end.x"].as_f64().unwrap()
+    );
+    assert!(svg.contains(&best), "{best} missing");
+    // One marker per variant, plus the ring round the best.
+    assert_eq!(svg.matches("<circle").count(), 273 + 1);
+    let heat = std::fs::read_to_string(dir.join("heatmap.svg")).unwrap();
+    assert!(heat.contains("initial.theta [rad]") && heat.contains("grey = infeasible"));
+    assert!(dir.join("sweep.png").exists() && dir.join("heatmap.png").exists());
+}

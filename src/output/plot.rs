@@ -170,3 +170,268 @@ fn draw_trajectory<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// The rows of a sweep's `variants.csv`, as the plots read them.
+pub struct SweepRows<'a> {
+    pub name: &'a str,
+    pub header: &'a [String],
+    pub rows: &'a [Vec<String>],
+    /// Varied numeric keys, in study order (the last varies fastest).
+    pub axes: &'a [String],
+    /// The plotted output (the objective's, else `end.x`) and its units.
+    pub metric: &'a str,
+    pub unit: &'a str,
+    /// Units of each axis.
+    pub axis_units: &'a [String],
+    /// Whether the objective maximises the output (the best point is its largest).
+    pub maximize: bool,
+}
+
+impl SweepRows<'_> {
+    fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|c| c == name)
+    }
+}
+
+/// Distance (or the objective) against the fastest-varying key (seed Fig. 12–14), one
+/// series per value of the slower key; infeasible variants hollow, the best labelled.
+pub fn sweep_png_svg(dir: &std::path::Path, s: &SweepRows<'_>) -> Result<Vec<String>, String> {
+    font_ready()?;
+    let mut written = vec![];
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        draw_sweep(root, s)?;
+    }
+    std::fs::write(dir.join("sweep.svg"), &svg).map_err(|e| format!("sweep.svg: {e}"))?;
+    draw_sweep(
+        BitMapBackend::new(&dir.join("sweep.png"), (900, 600)).into_drawing_area(),
+        s,
+    )?;
+    written.extend(["sweep.svg".to_string(), "sweep.png".to_string()]);
+    if s.axes.len() == 2 {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
+            draw_heat(root, s)?;
+        }
+        std::fs::write(dir.join("heatmap.svg"), &svg).map_err(|e| format!("heatmap.svg: {e}"))?;
+        draw_heat(
+            BitMapBackend::new(&dir.join("heatmap.png"), (900, 700)).into_drawing_area(),
+            s,
+        )?;
+        written.extend(["heatmap.svg".to_string(), "heatmap.png".to_string()]);
+    }
+    Ok(written)
+}
+
+struct Point {
+    x: f64,
+    series: f64,
+    value: f64,
+    feasible: bool,
+}
+
+fn points(s: &SweepRows<'_>) -> Result<Vec<Point>, String> {
+    let x_key = s
+        .axes
+        .last()
+        .ok_or("a sweep plot needs a varied numeric key")?;
+    let xc = s.col(x_key).ok_or("no column for the varied key")?;
+    let sc = (s.axes.len() >= 2)
+        .then(|| s.col(&s.axes[s.axes.len() - 2]))
+        .flatten();
+    let vc = s.col(s.metric).ok_or("no column for the plotted output")?;
+    let fc = s.col("feasible").ok_or("no feasible column")?;
+    Ok(s.rows
+        .iter()
+        .filter_map(|r| {
+            Some(Point {
+                x: r[xc].parse().ok()?,
+                series: sc.map_or(Some(0.0), |c| r[c].parse().ok())?,
+                value: r[vc].parse().ok()?,
+                feasible: r[fc] == "true",
+            })
+        })
+        .collect())
+}
+
+fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+fn draw_sweep<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    s: &SweepRows<'_>,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    let pts = points(s)?;
+    let x_key = s.axes.last().expect("checked in points");
+    let (x0, x1) = range(pts.iter().map(|p| p.x));
+    let (y0, y1) = range(pts.iter().map(|p| p.value));
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(s.name, (FAMILY, 16))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(format!(
+            "{x_key} [{}]",
+            s.axis_units.last().map_or("", |u| u)
+        ))
+        .y_desc(format!("{} [{}]", s.metric, s.unit))
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .draw()
+        .map_err(err)?;
+    let mut series: Vec<f64> = pts.iter().map(|p| p.series).collect();
+    series.sort_by(f64::total_cmp);
+    series.dedup();
+    for (k, sv) in series.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let line: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| p.series == *sv)
+            .map(|p| (p.x, p.value))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line, color.stroke_width(1)))
+            .map_err(err)?;
+        chart
+            .draw_series(pts.iter().filter(|p| p.series == *sv).map(|p| {
+                let style = if p.feasible {
+                    color.filled()
+                } else {
+                    RED.stroke_width(1)
+                };
+                Circle::new((p.x, p.value), 3, style)
+            }))
+            .map_err(err)?;
+    }
+    let sign = if s.maximize { 1.0 } else { -1.0 };
+    if let Some(best) = pts
+        .iter()
+        .filter(|p| p.feasible)
+        .max_by(|a, b| (sign * a.value).total_cmp(&(sign * b.value)))
+    {
+        chart
+            .draw_series([Circle::new((best.x, best.value), 7, BLACK.stroke_width(2))])
+            .map_err(err)?;
+        let slow = (s.axes.len() >= 2)
+            .then(|| format!(", {} = {}", s.axes[s.axes.len() - 2], best.series));
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!(
+                    "best feasible: {} = {:.4} {} at {} = {}{}",
+                    s.metric,
+                    best.value,
+                    s.unit,
+                    x_key,
+                    best.x,
+                    slow.unwrap_or_default()
+                ),
+                (x0 + 0.02 * (x1 - x0), y1 - 0.04 * (y1 - y0)),
+                (FAMILY, 13).into_font(),
+            )))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(std::iter::once(Text::new(
+            "filled: feasible, red ring: infeasible",
+            (x0 + 0.02 * (x1 - x0), y1 - 0.09 * (y1 - y0)),
+            (FAMILY, 12).into_font().color(&RED),
+        )))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The 2-parameter grid as a heat map of the plotted output; infeasible cells grey.
+fn draw_heat<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    s: &SweepRows<'_>,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    let pts = points(s)?;
+    let mut xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
+    let mut ys: Vec<f64> = pts.iter().map(|p| p.series).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let half = |v: &[f64]| {
+        if v.len() > 1 {
+            0.5 * (v[1] - v[0])
+        } else {
+            0.5
+        }
+    };
+    let (hx, hy) = (half(&xs), half(&ys));
+    let (x0, x1) = (xs[0] - hx, xs[xs.len() - 1] + hx);
+    let (y0, y1) = (ys[0] - hy, ys[ys.len() - 1] + hy);
+    let (v0, v1) = pts
+        .iter()
+        .filter(|p| p.feasible)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.value), b.max(p.value))
+        });
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{}: {} [{}], grey = infeasible", s.name, s.metric, s.unit),
+            (FAMILY, 16),
+        )
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    let n = s.axes.len();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(format!("{} [{}]", s.axes[n - 1], s.axis_units[n - 1]))
+        .y_desc(format!("{} [{}]", s.axes[n - 2], s.axis_units[n - 2]))
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(pts.iter().map(|p| {
+            let color = if p.feasible && v1 > v0 {
+                let u = ((p.value - v0) / (v1 - v0)).clamp(0.0, 1.0);
+                // dark blue → yellow
+                RGBColor(
+                    (30.0 + 225.0 * u) as u8,
+                    (30.0 + 190.0 * u) as u8,
+                    (120.0 * (1.0 - u)) as u8,
+                )
+            } else if p.feasible {
+                RGBColor(30, 30, 120)
+            } else {
+                RGBColor(200, 200, 200)
+            };
+            Rectangle::new(
+                [(p.x - hx, p.series - hy), (p.x + hx, p.series + hy)],
+                color.filled(),
+            )
+        }))
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("dark {v0:.3} {} … yellow {v1:.3} {}", s.unit, s.unit),
+            (x0 + 0.02 * (x1 - x0), y1 - 0.05 * (y1 - y0)),
+            (FAMILY, 13).into_font().color(&WHITE),
+        )))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
