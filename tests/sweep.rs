@@ -324,3 +324,31 @@ fn bundled_studies_pin_model_and_stop_rule() {
         );
     }
 }
+
+/// `studies/comparison.toml` puts the three models on the seed's Sec. 4.3 inputs; each
+/// row equals a direct run of that model.
+#[test]
+fn comparison_study_runs_the_three_models_on_one_input() {
+    let study = Study::load(&study_file("comparison.toml"), &[]).unwrap();
+    assert_eq!(study.count(), 3);
+    let models: Vec<_> = (0..3)
+        .map(|k| study.variant(k).unwrap().model.name())
+        .collect();
+    assert_eq!(models, ["linear", "nonlinear", "multibody"]);
+    for k in 0..3 {
+        let s = study.variant(k).unwrap();
+        assert_eq!((s.input.beta, s.initial.theta), (0.01, 0.24));
+        assert_eq!(s.stop.rule.name(), "handlebar");
+        let run = s.setup().unwrap().run().unwrap();
+        let mut direct = dicycle::scenario::Scenario::default();
+        direct.model = s.model;
+        direct.input.force = dicycle::input::Force::Step {
+            value: 294.4,
+            t0: 0.0,
+        };
+        direct.input.beta = 0.01;
+        direct.initial.theta = 0.24;
+        direct.stop.rule = dicycle::sim::StopRule::Handlebar;
+        assert_eq!(direct.setup().unwrap().run().unwrap().end, run.end);
+    }
+}
