@@ -355,6 +355,9 @@ fn plot_sweep(study: &Study, dir: &Path) -> Result<(), Failure> {
             Target::Model => None,
         })
         .collect();
+    if numeric.is_empty() && study.axes.iter().all(|a| a.target == Target::Model) {
+        return plot_model_comparison(study, dir, &header, &rows);
+    }
     if numeric.is_empty() || numeric.len() > 2 {
         return Err(Failure::Input(format!(
             "--plot draws studies with one or two varied numeric keys; this one has {}",
@@ -385,6 +388,55 @@ fn plot_sweep(study: &Study, dir: &Path) -> Result<(), Failure> {
     )
     .map_err(Failure::Run)?;
     Ok(())
+}
+
+/// A study that varies only the model (seed Fig. 15–16): every model's x, θ and ẋ on
+/// one chart. The trajectories come from sampled runs of the same variants; each must end
+/// exactly where its variants.csv row says, or the plot is refused.
+fn plot_model_comparison(
+    study: &Study,
+    dir: &Path,
+    header: &[String],
+    rows: &[Vec<String>],
+) -> Result<(), Failure> {
+    if rows.len() > 8 {
+        return Err(Failure::Input(format!(
+            "--plot compares at most 8 models on one chart; this study has {} variants",
+            rows.len()
+        )));
+    }
+    let t_col = header.iter().position(|c| c == "end.t");
+    let mut runs = Vec::with_capacity(rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        let s = study.variant(k as u64)?;
+        let fail = |e: dicycle::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
+        let (run, samples) = s.setup()?.run_sampled(s.output.dt).map_err(fail)?;
+        if let Some(c) = t_col
+            && row[c] != output::fmt_num(run.end.t)
+        {
+            return Err(Failure::Run(format!(
+                "plot: variant {k} ended at t = {} s, but variants.csv says {}",
+                run.end.t, row[c]
+            )));
+        }
+        runs.push((s.model.name().to_string(), run, samples));
+    }
+    let traces: Vec<_> = runs
+        .iter()
+        .map(|(label, run, samples)| output::plot::Trace {
+            label: label.clone(),
+            samples,
+            run,
+        })
+        .collect();
+    let title = if study.name.is_empty() {
+        "models compared"
+    } else {
+        &study.name
+    };
+    let svg = output::plot::traces_svg(title, &traces).map_err(Failure::Run)?;
+    write(&dir.join("comparison.svg"), &svg)?;
+    output::plot::traces_png(&dir.join("comparison.png"), title, &traces).map_err(Failure::Run)
 }
 
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {

@@ -61,7 +61,7 @@ fn plot_has_three_labelled_panels_the_fall_and_the_limit() {
     let lines: Vec<&str> = svg
         .split("<polyline")
         .skip(1)
-        .filter(|p| p.contains("stroke=\"#0000FF\""))
+        .filter(|p| p.contains("stroke=\"#0000FF\" stroke-width=\"2\""))
         .collect();
     assert_eq!(lines.len(), 3);
     for l in lines {
@@ -121,4 +121,30 @@ fn sweep_plot_draws_every_variant_and_the_best() {
     let heat = std::fs::read_to_string(dir.join("heatmap.svg")).unwrap();
     assert!(heat.contains("initial.theta [rad]") && heat.contains("grey = infeasible"));
     assert!(dir.join("sweep.png").exists() && dir.join("heatmap.png").exists());
+}
+
+#[test]
+fn comparison_plot_puts_the_three_models_on_one_chart() {
+    let dir = std::env::temp_dir().join(format!("dicycle-cmpplot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display().to_string();
+    let study = format!("{}/studies/comparison.toml", env!("CARGO_MANIFEST_DIR"));
+    let (code, stderr) = run(&["sweep", &study, "--out", &d, "--plot"]);
+    assert_eq!(code, 0, "{stderr}");
+    let svg = std::fs::read_to_string(dir.join("comparison.svg")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("variants.csv")).unwrap();
+    // Each model's legend entry and fall marker, with the time its CSV row holds.
+    for row in csv.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        let t: f64 = f[2].parse().unwrap();
+        let marker = format!("{}: {} at t = {t:.4} s", f[0], f[1]);
+        assert!(svg.contains(&marker), "{marker} missing");
+    }
+    // Three panels × three models.
+    let data_lines = svg
+        .split("<polyline")
+        .filter(|p| p.contains("stroke-width=\"2\"") && p.contains("points="))
+        .count();
+    assert!(data_lines >= 9, "{data_lines} data lines");
+    assert!(dir.join("comparison.png").exists());
 }

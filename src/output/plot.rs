@@ -30,14 +30,32 @@ struct Panel<'a> {
 
 const SIZE: (u32, u32) = (900, 860);
 
-/// The seed's scope view (Fig. 7–11) as SVG text: see [`draw_trajectory`].
+/// One run on a trajectory plot.
+pub struct Trace<'a> {
+    /// The legend entry (a model's name); empty for a single run.
+    pub label: String,
+    pub samples: &'a [Sample],
+    pub run: &'a Run,
+}
+
+const TRACE_COLORS: [RGBColor; 5] = [
+    BLUE,
+    RGBColor(0, 140, 0),
+    RGBColor(210, 105, 0),
+    RGBColor(150, 0, 150),
+    RGBColor(0, 140, 160),
+];
+
+/// The seed's scope view (Fig. 7–11) as SVG text: see [`draw_traces`].
 pub fn trajectory_svg(title: &str, samples: &[Sample], run: &Run) -> Result<String, String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw_trajectory(root, title, samples, run)?;
-    }
-    Ok(svg)
+    traces_svg(
+        title,
+        &[Trace {
+            label: String::new(),
+            samples,
+            run,
+        }],
+    )
 }
 
 /// The same plot as a PNG file.
@@ -47,17 +65,41 @@ pub fn trajectory_png(
     samples: &[Sample],
     run: &Run,
 ) -> Result<(), String> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    draw_trajectory(root, title, samples, run)
+    traces_png(
+        path,
+        title,
+        &[Trace {
+            label: String::new(),
+            samples,
+            run,
+        }],
+    )
 }
 
-/// x, θ and ẋ against time on stacked panels, each labelled with its units, with the
-/// fall event marked and the 20 km/h limit on the speed panel.
-fn draw_trajectory<DB: DrawingBackend>(
+/// Several runs on one set of panels (the seed's Fig. 15–16 comparison), as SVG text.
+pub fn traces_svg(title: &str, traces: &[Trace<'_>]) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        draw_traces(root, title, traces)?;
+    }
+    Ok(svg)
+}
+
+pub fn traces_png(path: &std::path::Path, title: &str, traces: &[Trace<'_>]) -> Result<(), String> {
+    draw_traces(
+        BitMapBackend::new(path, SIZE).into_drawing_area(),
+        title,
+        traces,
+    )
+}
+
+/// x, θ and ẋ against time on stacked panels, each labelled with its units, with each
+/// fall marked and the 20 km/h limit on the speed panel.
+fn draw_traces<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
-    samples: &[Sample],
-    run: &Run,
+    traces: &[Trace<'_>],
 ) -> Result<(), String> {
     font_ready()?;
     let limit = format!("20 km/h = {:.4} m/s", SPEED_LIMIT);
@@ -78,96 +120,120 @@ fn draw_trajectory<DB: DrawingBackend>(
             lines: vec![(SPEED_LIMIT, limit.clone()), (-SPEED_LIMIT, String::new())],
         },
     ];
-    let t_end = samples.last().map_or(1.0, |s| s.t).max(1e-9);
-    {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
-        root.fill(&WHITE).map_err(err)?;
-        let root = root.titled(title, (FAMILY, 15).into_font()).map_err(err)?;
-        let areas = root.split_evenly((panels.len(), 1));
-        let fell = matches!(
-            run.end.reason,
-            EndReason::FellForward | EndReason::FellBackward
-        );
-        for (i, (area, p)) in areas.iter().zip(&panels).enumerate() {
-            let values: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, (p.value)(s))).collect();
-            let (mut lo, mut hi) = values
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, v)| {
-                    (a.min(v), b.max(v))
-                });
-            // The +20 km/h line always; the −20 km/h one when the run goes backward.
-            let lines: Vec<&(f64, String)> = p
-                .lines
-                .iter()
-                .filter(|(v, _)| *v > 0.0 || lo < 0.0)
-                .collect();
-            for (v, _) in &lines {
-                lo = lo.min(*v);
-                hi = hi.max(*v);
-            }
-            let pad = ((hi - lo) * 0.08).max(1e-9);
-            let (lo, hi) = (lo - pad, hi + pad);
-            let last = i + 1 == panels.len();
-            let mut chart = ChartBuilder::on(area)
-                .margin(8)
-                .x_label_area_size(if last { 40 } else { 18 })
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..t_end, lo..hi)
+    let t_end = traces
+        .iter()
+        .filter_map(|t| t.samples.last())
+        .map(|s| s.t)
+        .fold(1e-9, f64::max);
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, (FAMILY, 15).into_font()).map_err(err)?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (i, (area, p)) in areas.iter().zip(&panels).enumerate() {
+        let (mut lo, mut hi) = traces
+            .iter()
+            .flat_map(|t| t.samples.iter().map(|s| (p.value)(s)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        // The +20 km/h line always; the −20 km/h one when a run goes backward.
+        let lines: Vec<&(f64, String)> = p
+            .lines
+            .iter()
+            .filter(|(v, _)| *v > 0.0 || lo < 0.0)
+            .collect();
+        for (v, _) in &lines {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+        let pad = ((hi - lo) * 0.08).max(1e-9);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let last = i + 1 == panels.len();
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(if last { 40 } else { 18 })
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(p.label)
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 15));
+        if last {
+            mesh.x_desc("t [s]");
+        }
+        mesh.draw().map_err(err)?;
+        for (k, t) in traces.iter().enumerate() {
+            let color = TRACE_COLORS[k % TRACE_COLORS.len()];
+            let values: Vec<(f64, f64)> = t.samples.iter().map(|s| (s.t, (p.value)(s))).collect();
+            let series = chart
+                .draw_series(LineSeries::new(values, color.stroke_width(2)))
                 .map_err(err)?;
-            let mut mesh = chart.configure_mesh();
-            mesh.y_desc(p.label)
-                .label_style((FAMILY, 13))
-                .axis_desc_style((FAMILY, 15));
-            if last {
-                mesh.x_desc("t [s]");
+            if !t.label.is_empty() {
+                series.label(t.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
             }
-            mesh.draw().map_err(err)?;
-            chart
-                .draw_series(LineSeries::new(values, BLUE.stroke_width(2)))
-                .map_err(err)?
-                .label(p.label);
-            for (v, caption) in lines {
+            if matches!(
+                t.run.end.reason,
+                EndReason::FellForward | EndReason::FellBackward
+            ) {
+                let tf = t.run.end.t;
                 chart
                     .draw_series(DashedLineSeries::new(
-                        [(0.0, *v), (t_end, *v)],
-                        6,
-                        4,
-                        RED.stroke_width(1),
-                    ))
-                    .map_err(err)?;
-                if !caption.is_empty() {
-                    chart
-                        .draw_series(std::iter::once(Text::new(
-                            caption.clone(),
-                            (0.01 * t_end, *v),
-                            (FAMILY, 12).into_font().color(&RED),
-                        )))
-                        .map_err(err)?;
-                }
-            }
-            if fell {
-                let t = run.end.t;
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        [(t, lo), (t, hi)],
+                        [(tf, lo), (tf, hi)],
                         4,
                         4,
-                        BLACK.stroke_width(1),
+                        color.stroke_width(1),
                     ))
                     .map_err(err)?;
                 if i == 0 {
+                    let who = if t.label.is_empty() {
+                        String::new()
+                    } else {
+                        format!("{}: ", t.label)
+                    };
                     chart
                         .draw_series(std::iter::once(Text::new(
-                            format!("{} at t = {:.4} s", run.end.reason.name(), t),
-                            (0.55 * t_end.min(t), hi - 0.5 * pad),
-                            (FAMILY, 13).into_font(),
+                            format!("{who}{} at t = {:.4} s", t.run.end.reason.name(), tf),
+                            (0.3 * t_end, hi - (0.5 + 1.4 * k as f64) * pad),
+                            (FAMILY, 13).into_font().color(&color),
                         )))
                         .map_err(err)?;
                 }
             }
         }
-        root.present().map_err(err)?;
+        for (v, caption) in lines {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, *v), (t_end, *v)],
+                    6,
+                    4,
+                    RED.stroke_width(1),
+                ))
+                .map_err(err)?;
+            if !caption.is_empty() {
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        caption.clone(),
+                        (0.01 * t_end, *v),
+                        (FAMILY, 12).into_font().color(&RED),
+                    )))
+                    .map_err(err)?;
+            }
+        }
+        if traces.iter().any(|t| !t.label.is_empty()) && i == 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font((FAMILY, 13))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(err)?;
+        }
     }
+    root.present().map_err(err)?;
     Ok(())
 }
 
