@@ -373,7 +373,7 @@ fn plot_sweep(study: &Study, dir: &Path) -> Result<(), Failure> {
     } else {
         &study.name
     };
-    output::plot::sweep_png_svg(
+    output::plot::write_sweep(
         dir,
         &output::plot::SweepRows {
             name: title,
@@ -434,9 +434,7 @@ fn plot_model_comparison(
     } else {
         &study.name
     };
-    let svg = output::plot::traces_svg(title, &traces).map_err(Failure::Run)?;
-    write(&dir.join("comparison.svg"), &svg)?;
-    output::plot::traces_png(&dir.join("comparison.png"), title, &traces).map_err(Failure::Run)
+    output::plot::write_traces(dir, "comparison", title, &traces).map_err(Failure::Run)
 }
 
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {
@@ -510,10 +508,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                         scenario.initial.theta,
                         scenario.stop.rule.name()
                     );
-                    let svg = output::plot::trajectory_svg(&title, &samples, &run)
-                        .map_err(Failure::Run)?;
-                    write(&dir.join("plot.svg"), &svg)?;
-                    output::plot::trajectory_png(&dir.join("plot.png"), &title, &samples, &run)
+                    let trace = output::plot::Trace {
+                        label: String::new(),
+                        samples: &samples,
+                        run: &run,
+                    };
+                    output::plot::write_traces(dir, "plot", &title, &[trace])
                         .map_err(Failure::Run)?;
                 }
                 if let (Some(tree), Some(rows)) = (&setup.multibody, setup.poses(&samples)) {

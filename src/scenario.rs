@@ -426,17 +426,22 @@ impl Scenario {
                 return Err(ScenarioError::range(k, v, FIN));
             }
         }
-        let (lean, what) = match self.stop.rule {
-            StopRule::Theta => (
+        // Built once here: it checks the component file and gives the handlebar angle.
+        let tree = match self.model {
+            ModelKind::Multibody => Some(self.multibody_tree()?.0),
+            _ => None,
+        };
+        let (lean, what) = match (self.stop.rule, &tree) {
+            (StopRule::Theta, _) => (
                 i.theta,
                 "|value| < pi/2 rad (the theta stop rule would end the run at once)",
             ),
-            StopRule::Handlebar if self.model == ModelKind::Multibody => (
+            (StopRule::Handlebar, Some(tree)) => (
                 // The handlebar body's own angle (θ + β for the seed's tree).
-                self.multibody_tree()?.0.handlebar_angle(i.x, i.theta),
+                tree.handlebar_angle(i.x, i.theta),
                 "a handlebar angle |theta + beta| < pi/2 rad (the handlebar stop rule would end the run at once)",
             ),
-            StopRule::Handlebar => (
+            (StopRule::Handlebar, None) => (
                 i.theta + beta,
                 "|value + input.beta| < pi/2 rad (the handlebar stop rule would end the run at once)",
             ),
@@ -540,7 +545,6 @@ impl Scenario {
                     msg: "a push is not supported on model = multibody yet (use nonlinear)".into(),
                 });
             }
-            self.multibody_tree()?;
         } else if let Some(body) = self.parts.keys().next() {
             return Err(ScenarioError::Field {
                 key: format!("parts.{body}"),

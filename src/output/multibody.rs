@@ -23,7 +23,7 @@ fn shape_json(s: &Shape) -> Value {
     match s {
         Shape::Cylinder(c) => json!({
             "kind": "cylinder", "radius": c.radius, "height": c.height,
-            "axis": v3(&c.axis.vector().map_or(V3::z(), |a| a.normalize())),
+            "axis": v3(&s.length_axis()),
         }),
         Shape::Cuboid(c) => json!({"kind": "cuboid", "lx": c.lx, "ly": c.ly, "lz": c.lz}),
         Shape::General(g) => json!({"kind": "general", "radius": g.glyph_radius}),

@@ -5,6 +5,7 @@
 use crate::control::SPEED_LIMIT;
 use crate::sim::{EndReason, Run, Sample};
 use plotters::prelude::*;
+use std::path::Path;
 use std::sync::OnceLock;
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -28,8 +29,6 @@ struct Panel<'a> {
     lines: Vec<(f64, String)>,
 }
 
-const SIZE: (u32, u32) = (900, 860);
-
 /// One run on a trajectory plot.
 pub struct Trace<'a> {
     /// The legend entry (a model's name); empty for a single run.
@@ -46,52 +45,49 @@ const TRACE_COLORS: [RGBColor; 5] = [
     RGBColor(0, 140, 160),
 ];
 
-/// The seed's scope view (Fig. 7–11) as SVG text: see [`draw_traces`].
-pub fn trajectory_svg(title: &str, samples: &[Sample], run: &Run) -> Result<String, String> {
-    traces_svg(
-        title,
-        &[Trace {
-            label: String::new(),
-            samples,
-            run,
-        }],
-    )
+/// A drawing for any plotters backend, so that one drawing gives both files.
+trait Figure {
+    const SIZE: (u32, u32);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>;
 }
 
-/// The same plot as a PNG file.
-pub fn trajectory_png(
-    path: &std::path::Path,
-    title: &str,
-    samples: &[Sample],
-    run: &Run,
-) -> Result<(), String> {
-    traces_png(
-        path,
-        title,
-        &[Trace {
-            label: String::new(),
-            samples,
-            run,
-        }],
-    )
-}
-
-/// Several runs on one set of panels (the seed's Fig. 15–16 comparison), as SVG text.
-pub fn traces_svg(title: &str, traces: &[Trace<'_>]) -> Result<String, String> {
+/// Writes `DIR/<stem>.svg` and `DIR/<stem>.png` from one figure.
+fn write_figure<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<(), String> {
     let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw_traces(root, title, traces)?;
-    }
-    Ok(svg)
+    fig.draw(SVGBackend::with_string(&mut svg, F::SIZE).into_drawing_area())?;
+    let path = dir.join(format!("{stem}.svg"));
+    std::fs::write(&path, &svg).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    let path = dir.join(format!("{stem}.png"));
+    fig.draw(BitMapBackend::new(&path, F::SIZE).into_drawing_area())
 }
 
-pub fn traces_png(path: &std::path::Path, title: &str, traces: &[Trace<'_>]) -> Result<(), String> {
-    draw_traces(
-        BitMapBackend::new(path, SIZE).into_drawing_area(),
-        title,
-        traces,
-    )
+struct Traces<'a> {
+    title: &'a str,
+    traces: &'a [Trace<'a>],
+}
+
+impl Figure for Traces<'_> {
+    const SIZE: (u32, u32) = (900, 860);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        draw_traces(root, self.title, self.traces)
+    }
+}
+
+/// `DIR/<stem>.svg` and `.png`: one run (the seed's scope view, Fig. 7–11) or several on
+/// one set of panels (the Fig. 15–16 comparison). See [`draw_traces`].
+pub fn write_traces(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    traces: &[Trace<'_>],
+) -> Result<(), String> {
+    write_figure(dir, stem, &Traces { title, traces })
 }
 
 /// x, θ and ẋ against time on stacked panels, each labelled with its units, with each
@@ -259,33 +255,38 @@ impl SweepRows<'_> {
     }
 }
 
+struct SweepFigure<'a>(&'a SweepRows<'a>);
+struct HeatFigure<'a>(&'a SweepRows<'a>);
+
+impl Figure for SweepFigure<'_> {
+    const SIZE: (u32, u32) = (900, 600);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        draw_sweep(root, self.0)
+    }
+}
+
+impl Figure for HeatFigure<'_> {
+    const SIZE: (u32, u32) = (900, 700);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        draw_heat(root, self.0)
+    }
+}
+
 /// Distance (or the objective) against the fastest-varying key (seed Fig. 12–14), one
 /// series per value of the slower key; infeasible variants hollow, the best labelled.
-pub fn sweep_png_svg(dir: &std::path::Path, s: &SweepRows<'_>) -> Result<Vec<String>, String> {
+/// Two keys also get a heat map. Returns the files written.
+pub fn write_sweep(dir: &Path, s: &SweepRows<'_>) -> Result<Vec<String>, String> {
     font_ready()?;
-    let mut written = vec![];
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
-        draw_sweep(root, s)?;
-    }
-    std::fs::write(dir.join("sweep.svg"), &svg).map_err(|e| format!("sweep.svg: {e}"))?;
-    draw_sweep(
-        BitMapBackend::new(&dir.join("sweep.png"), (900, 600)).into_drawing_area(),
-        s,
-    )?;
-    written.extend(["sweep.svg".to_string(), "sweep.png".to_string()]);
+    write_figure(dir, "sweep", &SweepFigure(s))?;
+    let mut written = vec!["sweep.svg".to_string(), "sweep.png".to_string()];
     if s.axes.len() == 2 {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
-            draw_heat(root, s)?;
-        }
-        std::fs::write(dir.join("heatmap.svg"), &svg).map_err(|e| format!("heatmap.svg: {e}"))?;
-        draw_heat(
-            BitMapBackend::new(&dir.join("heatmap.png"), (900, 700)).into_drawing_area(),
-            s,
-        )?;
+        write_figure(dir, "heatmap", &HeatFigure(s))?;
         written.extend(["heatmap.svg".to_string(), "heatmap.png".to_string()]);
     }
     Ok(written)
