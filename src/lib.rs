@@ -13,15 +13,19 @@
 //! - [`scenario`]: the TOML schema, `--set` overrides, validation;
 //! - [`control`]: the LQR balance and speed controller (seed Sec. 5.2);
 //! - [`study`]: sweeps, constraints, refinement, the optimiser;
-//! - [`output`]: JSON, CSV and tables of runs.
+//! - [`output`]: JSON, CSV and tables of runs, plots, the animation player;
+//! - [`bundled`]: the seed's scenario and study files, embedded;
+//! - [`report`]: `dicycle report`, every bundled file run into one HTML page.
 //!
 //! The `dicycle` binary is a thin clap layer over these.
 
+pub mod bundled;
 pub mod control;
 pub mod input;
 pub mod model;
 pub mod ode;
 pub mod output;
+pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod study;

@@ -87,6 +87,10 @@ enum Command {
         /// Also draw x, theta and xdot against time into DIR/plot.svg and plot.png (needs --out).
         #[arg(long, requires = "out")]
         plot: bool,
+        /// Write the run as one self-contained HTML page: a 3D and a side view with
+        /// play/pause, scrub, speed and readouts of t, x, xdot and theta.
+        #[arg(long, value_name = "FILE.html")]
+        animate: Option<PathBuf>,
     },
     /// Run a study: every variant in parallel, streamed to DIR/variants.csv.
     Sweep {
@@ -140,6 +144,13 @@ enum Command {
         sets: Vec<String>,
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
+    },
+    /// Reproduce the seed report: run every bundled scenario and study into DIR, with
+    /// figures, tables beside the seed's numbers and animations, in DIR/index.html.
+    Report {
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "report")]
+        out: PathBuf,
     },
     /// The linear model's state-space form, eigenvalues and trim.
     Linearize {
@@ -310,6 +321,15 @@ impl From<ScenarioError> for Failure {
     }
 }
 
+impl From<dicycle::report::Failure> for Failure {
+    fn from(e: dicycle::report::Failure) -> Self {
+        match e {
+            dicycle::report::Failure::Input(m) => Failure::Input(m),
+            dicycle::report::Failure::Run(m) => Failure::Run(m),
+        }
+    }
+}
+
 fn resolve(common: &ScenarioArgs, flags: &[(&str, &Option<String>)]) -> Result<Scenario, Failure> {
     let mut sets: Vec<(String, String)> = flags
         .iter()
@@ -328,113 +348,6 @@ fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
         .map(|s| split_assignment(s))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Study::load(path, &sets)?)
-}
-
-/// The sweep plots, drawn from the variants.csv just written.
-fn plot_sweep(study: &Study, dir: &Path) -> Result<(), Failure> {
-    use dicycle::study::Target;
-    let path = dir.join("variants.csv");
-    let fail = |e: String| Failure::Run(format!("{}: {e}", path.display()));
-    let mut rdr = csv::Reader::from_path(&path).map_err(|e| fail(e.to_string()))?;
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(|e| fail(e.to_string()))?
-        .iter()
-        .map(String::from)
-        .collect();
-    let rows: Vec<Vec<String>> = rdr
-        .records()
-        .map(|r| r.map(|r| r.iter().map(String::from).collect()))
-        .collect::<Result<_, _>>()
-        .map_err(|e| fail(e.to_string()))?;
-    let numeric: Vec<_> = study
-        .axes
-        .iter()
-        .filter_map(|a| match a.target {
-            Target::Param(p) => Some((a.key.clone(), p.dim().si_unit().to_string())),
-            Target::Model => None,
-        })
-        .collect();
-    if numeric.is_empty() && study.axes.iter().all(|a| a.target == Target::Model) {
-        return plot_model_comparison(study, dir, &header, &rows);
-    }
-    if numeric.is_empty() || numeric.len() > 2 {
-        return Err(Failure::Input(format!(
-            "--plot draws studies with one or two varied numeric keys; this one has {}",
-            numeric.len()
-        )));
-    }
-    let metric = study
-        .objective
-        .map_or(dicycle::study::select::Metric::EndX, |o| o.metric);
-    let (axes, units): (Vec<String>, Vec<String>) = numeric.into_iter().unzip();
-    let title = if study.name.is_empty() {
-        "sweep"
-    } else {
-        &study.name
-    };
-    output::plot::write_sweep(
-        dir,
-        &output::plot::SweepRows {
-            name: title,
-            header: &header,
-            rows: &rows,
-            axes: &axes,
-            metric: metric.path(),
-            unit: metric.dim().si_unit(),
-            axis_units: &units,
-            maximize: study.objective.is_none_or(|o| o.maximize),
-        },
-    )
-    .map_err(Failure::Run)?;
-    Ok(())
-}
-
-/// A study that varies only the model (seed Fig. 15–16): every model's x, θ and ẋ on
-/// one chart. The trajectories come from sampled runs of the same variants; each must end
-/// exactly where its variants.csv row says, or the plot is refused.
-fn plot_model_comparison(
-    study: &Study,
-    dir: &Path,
-    header: &[String],
-    rows: &[Vec<String>],
-) -> Result<(), Failure> {
-    if rows.len() > 8 {
-        return Err(Failure::Input(format!(
-            "--plot compares at most 8 models on one chart; this study has {} variants",
-            rows.len()
-        )));
-    }
-    let t_col = header.iter().position(|c| c == "end.t");
-    let mut runs = Vec::with_capacity(rows.len());
-    for (k, row) in rows.iter().enumerate() {
-        let s = study.variant(k as u64)?;
-        let fail = |e: dicycle::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
-        let (run, samples) = s.setup()?.run_sampled(s.output.dt).map_err(fail)?;
-        if let Some(c) = t_col
-            && row[c] != output::fmt_num(run.end.t)
-        {
-            return Err(Failure::Run(format!(
-                "plot: variant {k} ended at t = {} s, but variants.csv says {}",
-                run.end.t, row[c]
-            )));
-        }
-        runs.push((s.model.name().to_string(), run, samples));
-    }
-    let traces: Vec<_> = runs
-        .iter()
-        .map(|(label, run, samples)| output::plot::Trace {
-            label: label.clone(),
-            samples,
-            run,
-        })
-        .collect();
-    let title = if study.name.is_empty() {
-        "models compared"
-    } else {
-        &study.name
-    };
-    output::plot::write_traces(dir, "comparison", title, &traces).map_err(Failure::Run)
 }
 
 fn prepare_dir(dir: &Path) -> Result<(), Failure> {
@@ -463,6 +376,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             format,
             out,
             plot,
+            animate,
         } => {
             let flags = [
                 ("model", &model),
@@ -480,52 +394,35 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
             }
+            if let Some(file) = &animate {
+                output::check_out_file("animate", file).map_err(Failure::Input)?;
+            }
             let setup = scenario.setup()?;
             let fail =
                 |e: dicycle::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
-            let (run, samples) = match &out {
-                Some(_) => {
+            let (run, samples) = match out.is_some() || animate.is_some() {
+                true => {
                     let (r, s) = setup.run_sampled(scenario.output.dt).map_err(fail)?;
                     (r, Some(s))
                 }
-                None => (setup.run().map_err(fail)?, None),
+                false => (setup.run().map_err(fail)?, None),
             };
             let json = output::run_json(&scenario, &run);
-            if let (Some(dir), Some(samples)) = (&out, samples) {
-                write(
-                    &dir.join("trajectory.csv"),
-                    &output::trajectory_csv(&samples),
-                )?;
-                let toml = scenario.to_toml().map_err(Failure::Run)?;
-                write(&dir.join("scenario.toml"), &toml)?;
-                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
-                if plot {
-                    let title = format!(
-                        "{} model, F: {}, beta = {:.4} rad, theta0 = {:.4} rad, stop rule {}",
-                        scenario.model.name(),
-                        scenario.input.force.describe(),
-                        scenario.input.beta,
-                        scenario.initial.theta,
-                        scenario.stop.rule.name()
-                    );
-                    let trace = output::plot::Trace {
-                        label: String::new(),
-                        samples: &samples,
-                        run: &run,
-                    };
-                    output::plot::write_traces(dir, "plot", &title, &[trace])
-                        .map_err(Failure::Run)?;
-                }
-                if let (Some(tree), Some(rows)) = (&setup.multibody, setup.poses(&samples)) {
-                    write(
-                        &dir.join("poses.csv"),
-                        &output::multibody::poses_csv(tree, &rows),
-                    )?;
-                    write(
-                        &dir.join("bodies.json"),
-                        &format!("{:#}\n", output::multibody::bodies_json(tree)),
-                    )?;
-                }
+            if let (Some(file), Some(samples)) = (&animate, &samples) {
+                let data = output::animate::player_json(
+                    &output::run_title(&scenario),
+                    &scenario,
+                    &run,
+                    samples,
+                    &output::animate::Scene::of(&setup, &scenario, samples),
+                );
+                write(file, &output::animate::animation_html(&data))?;
+            }
+            if let (Some(dir), Some(samples)) = (&out, &samples) {
+                let poses = setup.poses(samples);
+                let tree = setup.multibody.as_deref().zip(poses.as_deref());
+                output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
+                    .map_err(Failure::Run)?;
             }
             match format {
                 Format::Json => println!("{json:#}"),
@@ -557,7 +454,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             if let Some(dir) = &out {
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
                 if plot {
-                    plot_sweep(&study, dir)?;
+                    dicycle::report::figures::sweep_figures(&study, dir)?;
                 }
             }
             match format {
@@ -625,6 +522,25 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                     print!("{}", output::multibody::inspect_table(source, &tree))
                 }
             }
+        }
+        Command::Report { out } => {
+            let started = std::time::Instant::now();
+            let steps = dicycle::report::STEPS.len();
+            let mut last = started;
+            let mut progress = |i: usize, title: &str| {
+                if i > 0 {
+                    eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+                }
+                last = std::time::Instant::now();
+                eprintln!("[{}/{steps}] {title}", i + 1);
+            };
+            dicycle::report::report(&out, &mut progress)?;
+            eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+            println!(
+                "report written to {} in {:.1} s",
+                out.join("index.html").display(),
+                started.elapsed().as_secs_f64()
+            );
         }
         Command::Linearize { common, format } => {
             let scenario = resolve(&common, &[])?;

@@ -364,7 +364,7 @@ impl Scenario {
         file: Option<&Path>,
         sets: &[(String, String)],
     ) -> Result<Scenario, ScenarioError> {
-        let mut table = match file {
+        let table = match file {
             Some(p) => {
                 let mut t = read_table(p)?;
                 rebase_components(&mut t, p.parent().unwrap_or(Path::new(".")));
@@ -372,6 +372,25 @@ impl Scenario {
             }
             None => toml::Table::new(),
         };
+        Scenario::resolve_table(table, sets)
+    }
+
+    /// Scenario text (named `name` in errors, paths in it relative to `dir`) + overrides.
+    pub fn resolve_text(
+        text: &str,
+        name: &str,
+        dir: &Path,
+        sets: &[(String, String)],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut table = parse_table(text, name)?;
+        rebase_components(&mut table, dir);
+        Scenario::resolve_table(table, sets)
+    }
+
+    fn resolve_table(
+        mut table: toml::Table,
+        sets: &[(String, String)],
+    ) -> Result<Scenario, ScenarioError> {
         for (k, v) in sets {
             set_key(&mut table, k, parse_value(v))?;
         }

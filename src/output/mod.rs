@@ -8,6 +8,7 @@ use crate::sim::{Run, Sample};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
+pub mod animate;
 pub mod multibody;
 pub mod plot;
 
@@ -19,6 +20,18 @@ pub fn fmt_num(v: f64) -> String {
     } else {
         format!("{v}")
     }
+}
+
+/// A one-line description of what a run simulates, for plot and player titles.
+pub fn run_title(scenario: &Scenario) -> String {
+    format!(
+        "{} model, F: {}, beta = {:.4} rad, theta0 = {:.4} rad, stop rule {}",
+        scenario.model.name(),
+        scenario.input.force.describe(),
+        scenario.input.beta,
+        scenario.initial.theta,
+        scenario.stop.rule.name()
+    )
 }
 
 /// Units of every numeric field of [`run_json`], by JSON path.
@@ -357,6 +370,71 @@ pub fn prepare_out_dir(dir: &std::path::Path) -> Result<(), String> {
     }
     std::fs::create_dir_all(dir)
         .map_err(|e| format!("--out {}: cannot create directory: {e}", dir.display()))
+}
+
+/// `simulate --out DIR`: trajectory.csv, scenario.toml and summary.json (`json`, the
+/// run's [`run_json`]); with `plot`, plot.svg and plot.png; for the multibody model,
+/// poses.csv and bodies.json. Returns the file names written.
+pub fn write_run_dir(
+    dir: &std::path::Path,
+    scenario: &Scenario,
+    run: &Run,
+    samples: &[Sample],
+    json: &Value,
+    multibody: Option<(
+        &crate::model::multibody::Model,
+        &[crate::model::multibody::PoseRow],
+    )>,
+    plot: bool,
+) -> Result<Vec<&'static str>, String> {
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    };
+    let mut files = vec!["trajectory.csv", "scenario.toml", "summary.json"];
+    write("trajectory.csv", &trajectory_csv(samples))?;
+    write("scenario.toml", &scenario.to_toml()?)?;
+    write("summary.json", &format!("{json:#}\n"))?;
+    if plot {
+        let trace = plot::Trace {
+            label: String::new(),
+            samples,
+            run,
+        };
+        plot::write_traces(dir, "plot", &run_title(scenario), &[trace])?;
+        files.extend(["plot.svg", "plot.png"]);
+    }
+    if let Some((tree, rows)) = multibody {
+        write("poses.csv", &multibody::poses_csv(tree, rows))?;
+        write(
+            "bodies.json",
+            &format!("{:#}\n", multibody::bodies_json(tree)),
+        )?;
+        files.extend(["poses.csv", "bodies.json"]);
+    }
+    Ok(files)
+}
+
+/// Checks that `--<flag> FILE` can be written: not a directory, in a directory that exists.
+pub fn check_out_file(flag: &str, path: &std::path::Path) -> Result<(), String> {
+    if path.is_dir() {
+        return Err(format!(
+            "--{flag} {}: is a directory; give a file name such as run.html",
+            path.display()
+        ));
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(format!(
+            "--{flag} {}: the directory {} does not exist",
+            path.display(),
+            parent.display()
+        ));
+    }
+    Ok(())
 }
 
 /// `dicycle control design --format json`.

@@ -19,7 +19,7 @@ fn v3(v: &V3) -> Value {
 }
 
 /// The shape as JSON, for the player and `inspect`.
-fn shape_json(s: &Shape) -> Value {
+pub(crate) fn shape_json(s: &Shape) -> Value {
     match s {
         Shape::Cylinder(c) => json!({
             "kind": "cylinder", "radius": c.radius, "height": c.height,

@@ -144,6 +144,16 @@ impl Study {
         Study::from_table(table, path.parent().unwrap_or(Path::new(".")), sets)
     }
 
+    /// Study text, named `name` in errors; a `scenario_file` in it is relative to `dir`.
+    pub fn parse(
+        text: &str,
+        name: &str,
+        dir: &Path,
+        sets: &[(String, String)],
+    ) -> Result<Study, StudyError> {
+        Study::from_table(scenario::parse_table(text, name)?, dir, sets)
+    }
+
     pub fn from_table(
         mut table: toml::Table,
         dir: &Path,

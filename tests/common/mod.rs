@@ -45,3 +45,24 @@ pub fn scenario_from_case(case: &Value, rtol: f64, atol: f64, method: Method) ->
     s.validate().expect("reference case is valid");
     s
 }
+
+/// Runs the `dicycle` binary: (exit status, stdout, stderr).
+pub fn dicycle(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dicycle"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// A fresh, empty temporary directory for one test.
+pub fn fresh_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dicycle-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}

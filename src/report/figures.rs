@@ -1,0 +1,119 @@
+//! A study's figures, drawn from the `variants.csv` its sweep just wrote (seed
+//! Fig. 12–16): the objective against the varied keys, a heat map for two keys, and for a
+//! study that varies only the model, every model's trajectory on one chart.
+
+use super::Failure;
+use crate::output::{self, plot};
+use crate::study::{Study, Target, select::Metric};
+use std::path::Path;
+
+/// The rows of a written `variants.csv`: header and records, as text.
+pub fn read_variants(dir: &Path) -> Result<(Vec<String>, Vec<Vec<String>>), Failure> {
+    let path = dir.join("variants.csv");
+    let fail = |e: csv::Error| Failure::Run(format!("{}: {e}", path.display()));
+    let mut rdr = csv::Reader::from_path(&path).map_err(fail)?;
+    let header = rdr
+        .headers()
+        .map_err(fail)?
+        .iter()
+        .map(String::from)
+        .collect();
+    let rows = rdr
+        .records()
+        .map(|r| r.map(|r| r.iter().map(String::from).collect()))
+        .collect::<Result<_, _>>()
+        .map_err(fail)?;
+    Ok((header, rows))
+}
+
+/// Draws the study's figures into `dir` and returns their file names
+/// (`sweep.svg`, `heatmap.svg`, `comparison.svg` and their PNGs).
+pub fn sweep_figures(study: &Study, dir: &Path) -> Result<Vec<String>, Failure> {
+    let (header, rows) = read_variants(dir)?;
+    let numeric: Vec<_> = study
+        .axes
+        .iter()
+        .filter_map(|a| match a.target {
+            Target::Param(p) => Some((a.key.clone(), p.dim().si_unit().to_string())),
+            Target::Model => None,
+        })
+        .collect();
+    if numeric.is_empty() && study.axes.iter().all(|a| a.target == Target::Model) {
+        model_comparison(study, dir, &header, &rows)?;
+        return Ok(vec!["comparison.svg".into(), "comparison.png".into()]);
+    }
+    if numeric.is_empty() || numeric.len() > 2 {
+        return Err(Failure::Input(format!(
+            "--plot draws studies with one or two varied numeric keys; this one has {}",
+            numeric.len()
+        )));
+    }
+    let metric = study.objective.map_or(Metric::EndX, |o| o.metric);
+    let (axes, units): (Vec<String>, Vec<String>) = numeric.into_iter().unzip();
+    let title = if study.name.is_empty() {
+        "sweep"
+    } else {
+        &study.name
+    };
+    plot::write_sweep(
+        dir,
+        &plot::SweepRows {
+            name: title,
+            header: &header,
+            rows: &rows,
+            axes: &axes,
+            metric: metric.path(),
+            unit: metric.dim().si_unit(),
+            axis_units: &units,
+            maximize: study.objective.is_none_or(|o| o.maximize),
+        },
+    )
+    .map_err(Failure::Run)
+}
+
+/// A study that varies only the model (seed Fig. 15–16): every model's x, θ and ẋ on
+/// one chart. The trajectories come from sampled runs of the same variants; each must end
+/// exactly where its variants.csv row says, or the plot is refused.
+fn model_comparison(
+    study: &Study,
+    dir: &Path,
+    header: &[String],
+    rows: &[Vec<String>],
+) -> Result<(), Failure> {
+    if rows.len() > 8 {
+        return Err(Failure::Input(format!(
+            "--plot compares at most 8 models on one chart; this study has {} variants",
+            rows.len()
+        )));
+    }
+    let t_col = header.iter().position(|c| c == "end.t");
+    let mut runs = Vec::with_capacity(rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        let s = study.variant(k as u64)?;
+        let fail = |e: crate::ode::SolveError| Failure::Run(format!("simulation failed: {e}"));
+        let (run, samples) = s.setup()?.run_sampled(s.output.dt).map_err(fail)?;
+        if let Some(c) = t_col
+            && row[c] != output::fmt_num(run.end.t)
+        {
+            return Err(Failure::Run(format!(
+                "plot: variant {k} ended at t = {} s, but variants.csv says {}",
+                run.end.t, row[c]
+            )));
+        }
+        runs.push((s.model.name().to_string(), run, samples));
+    }
+    let traces: Vec<_> = runs
+        .iter()
+        .map(|(label, run, samples)| plot::Trace {
+            label: label.clone(),
+            samples,
+            run,
+        })
+        .collect();
+    let title = if study.name.is_empty() {
+        "models compared"
+    } else {
+        &study.name
+    };
+    plot::write_traces(dir, "comparison", title, &traces).map_err(Failure::Run)
+}

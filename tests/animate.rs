@@ -1,0 +1,200 @@
+//! `simulate --animate FILE.html`: one offline page whose embedded run is the run the
+//! JSON and CSV report (same samples, same end), with poses that are the multibody tree's
+//! own or, for the analytic models, a sketch placed by the physics (axle at z = R, rider
+//! at L_G along φ = θ + β).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::dicycle;
+
+fn tmp(name: &str) -> PathBuf {
+    common::fresh_dir(&format!("animate-{name}"))
+}
+
+/// Runs with --animate and --out; returns (player data, summary.json, trajectory rows).
+fn animate(dir: &Path, extra: &[&str]) -> (Value, Value, Vec<Vec<f64>>, String) {
+    let html_path = dir.join("run.html");
+    let out = dir.join("out");
+    let mut args = vec![
+        "simulate",
+        "--animate",
+        html_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let (code, _, stderr) = dicycle(&args);
+    assert_eq!(code, 0, "{stderr}");
+    let html = std::fs::read_to_string(&html_path).unwrap();
+    let open = "<script type=\"application/json\" id=\"run\">";
+    let start = html.find(open).unwrap() + open.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: Value = serde_json::from_str(&html[start..end].replace("<\\/", "</")).unwrap();
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows = std::fs::read_to_string(out.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (data, summary, rows, html)
+}
+
+fn column(data: &Value, key: &str) -> Vec<f64> {
+    data[key]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+fn check_same_run(data: &Value, summary: &Value, rows: &[Vec<f64>]) {
+    assert_eq!(data["end"]["reason"], summary["end"]["reason"]);
+    assert_eq!(data["end"]["t"], summary["end"]["t"]);
+    let (t, x, xd, th) = (
+        column(data, "t"),
+        column(data, "x"),
+        column(data, "xdot"),
+        column(data, "theta"),
+    );
+    assert_eq!(t.len(), rows.len());
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(
+            [t[k], x[k], xd[k], th[k]],
+            [r[0], r[1], r[2], r[3]],
+            "sample {k}"
+        );
+    }
+    let nb = data["bodies"].as_array().unwrap().len();
+    let poses = data["poses"].as_array().unwrap();
+    assert_eq!(poses.len(), rows.len());
+    for p in poses {
+        let p: Vec<f64> = p
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(p.len(), 7 * nb);
+        for b in 0..nb {
+            let q = &p[7 * b + 3..7 * b + 7];
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert!((n - 1.0).abs() < 1e-5, "quaternion norm {n}");
+        }
+    }
+}
+
+#[test]
+fn multibody_animation_carries_the_runs_samples_and_the_trees_poses() {
+    let dir = tmp("mb");
+    let (data, summary, rows, html) = animate(
+        &dir,
+        &["--scenario", "scenarios/fig11-simulationx-initial.toml"],
+    );
+    check_same_run(&data, &summary, &rows);
+    // The poses are poses.csv's, to the page's 1e-6 rounding.
+    let poses_csv = std::fs::read_to_string(dir.join("out/poses.csv")).unwrap();
+    for (k, line) in poses_csv.lines().skip(1).enumerate() {
+        let csv: Vec<f64> = line
+            .split(',')
+            .skip(1)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let page = data["poses"][k].as_array().unwrap();
+        for (i, v) in csv.iter().enumerate() {
+            assert!(
+                (page[i].as_f64().unwrap() - v).abs() <= 5.1e-7,
+                "sample {k} value {i}"
+            );
+        }
+    }
+    assert_eq!(data["bodies"].as_array().unwrap().len(), 9);
+    // Self-contained: the player and styles are inline, nothing is fetched.
+    assert!(html.contains("function Player("), "player script embedded");
+    for bad in ["http://", "https://", "<script src", "<link "] {
+        assert!(!html.contains(bad), "{bad}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn analytic_sketch_is_placed_by_the_state() {
+    let dir = tmp("nl");
+    let (data, summary, rows, _) = animate(
+        &dir,
+        &[
+            "--force",
+            "82",
+            "--beta",
+            "5deg",
+            "--set",
+            "vehicle.wheel_radius=0.2",
+        ],
+    );
+    check_same_run(&data, &summary, &rows);
+    let beta = 5f64.to_radians();
+    let (r, lg) = (0.2, 1.0);
+    let names: Vec<&str> = data["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["base", "wheel1", "wheel2", "handlebar", "rider"]);
+    for (k, row) in rows.iter().enumerate() {
+        let p: Vec<f64> = data["poses"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let (x, theta) = (row[1], row[3]);
+        let phi = theta + beta;
+        // Axle (base) at (x, 0, R); both wheels on the axle, spun by ψ = x/R.
+        for (got, want) in p[0..3].iter().zip([x, 0.0, r]) {
+            assert!(
+                (got - want).abs() < 1e-6,
+                "sample {k}: base {got} vs {want}"
+            );
+        }
+        for w in [1, 2] {
+            assert!((p[7 * w] - x).abs() < 1e-6 && (p[7 * w + 2] - r).abs() < 1e-6);
+            let psi = 2.0 * p[7 * w + 5].atan2(p[7 * w + 3]);
+            let d = (psi - x / r).rem_euclid(2.0 * std::f64::consts::PI);
+            assert!(
+                d.min(2.0 * std::f64::consts::PI - d) < 1e-5,
+                "wheel angle {psi} vs {}",
+                x / r
+            );
+        }
+        // The rider's centre at L_G from the axle, at φ from vertical.
+        let rider = &p[28..31];
+        let (dx, dz) = (rider[0] - x, rider[2] - r);
+        assert!(((dx * dx + dz * dz).sqrt() - lg).abs() < 2e-6, "sample {k}");
+        assert!((dx.atan2(dz) - phi).abs() < 1e-5, "sample {k}: lean");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn animate_refuses_bad_paths() {
+    let dir = tmp("bad");
+    let missing = dir.join("no-such-dir").join("a.html");
+    for (path, says) in [
+        (dir.to_str().unwrap().to_string(), "is a directory"),
+        (missing.to_str().unwrap().to_string(), "does not exist"),
+    ] {
+        let (code, stdout, stderr) = dicycle(&["simulate", "--force", "82", "--animate", &path]);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stdout.is_empty(), "nothing simulated: {stdout}");
+        assert!(
+            stderr.contains(says) && stderr.contains("--animate"),
+            "{stderr}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

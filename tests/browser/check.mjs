@@ -1,0 +1,118 @@
+// Loads dicycle's report and an animation in headless Debian Chromium through the
+// DevTools protocol (playwright-core) and checks what a person would see:
+//   - no console errors, no page errors, no request that leaves file://;
+//   - every table holds numbers, every figure loads;
+//   - after Play, every player's canvases are drawn (not blank) and have moved.
+// Screenshots go to OUTDIR (CI artefacts).
+// Usage: node tests/browser/check.mjs REPORT_DIR/index.html ANIMATION.html OUTDIR
+import { chromium } from "playwright-core";
+import { mkdirSync } from "node:fs";
+import { resolve } from "node:path";
+import { pathToFileURL } from "node:url";
+
+const [reportPath, animationPath, outDir] = process.argv.slice(2);
+if (!reportPath || !animationPath || !outDir) {
+  console.error("usage: node check.mjs REPORT/index.html ANIMATION.html OUTDIR");
+  process.exit(2);
+}
+mkdirSync(outDir, { recursive: true });
+
+const FLAGS = [
+  "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+];
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: FLAGS,
+});
+const failures = [];
+const fail = (page, msg) => failures.push(`${page}: ${msg}`);
+
+async function open(name, file) {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  page.on("console", (m) => { if (m.type() === "error") fail(name, `console error: ${m.text()}`); });
+  page.on("pageerror", (e) => fail(name, `page error: ${e.message}`));
+  page.on("request", (r) => {
+    const u = r.url();
+    if (!u.startsWith("file:") && !u.startsWith("data:")) fail(name, `network request: ${u}`);
+  });
+  page.on("requestfailed", (r) => fail(name, `failed to load ${r.url()}`));
+  await page.goto(pathToFileURL(resolve(file)).href, { waitUntil: "load" });
+  return page;
+}
+
+// Fraction of pixels unlike the corner pixel (the background), and a checksum.
+async function canvasState(page) {
+  return page.evaluate(() => Array.from(document.querySelectorAll(".dicycle-player canvas")).map((c) => {
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let differ = 0, sum = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] !== d[0] || d[i + 1] !== d[1] || d[i + 2] !== d[2]) differ++;
+      sum = (sum * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) % 1000000007;
+    }
+    return { ink: differ / (d.length / 4), sum };
+  }));
+}
+
+async function checkPlayers(name, page, minPlayers) {
+  const n = await page.evaluate(() => (window.dicycle ? window.dicycle.players.length : 0));
+  if (n < minPlayers) fail(name, `expected at least ${minPlayers} player(s), found ${n}`);
+  const before = await canvasState(page);
+  const buttons = await page.$$(".dicycle-player .dp-play");
+  for (const b of buttons) await b.click();
+  await page.waitForTimeout(1500);
+  const after = await canvasState(page);
+  const state = await page.evaluate(() => window.dicycle.players.map((p) => ({
+    k: p.k, drawn: p.drawn, readout: p.readout.textContent,
+  })));
+  after.forEach((c, i) => {
+    if (!(c.ink > 0.02)) fail(name, `canvas ${i} is blank after play (${(100 * c.ink).toFixed(2)} % drawn)`);
+    if (c.sum === before[i].sum) fail(name, `canvas ${i} did not change during play`);
+  });
+  state.forEach((p, i) => {
+    if (!(p.k > 0 && p.drawn > 2)) fail(name, `player ${i} did not advance (frame ${p.k}, ${p.drawn} draws)`);
+    if (!/t = \d+\.\d+ s/.test(p.readout) || !/x = [+-]\d/.test(p.readout)) fail(name, `player ${i} readout: ${p.readout}`);
+  });
+  return state;
+}
+
+// The report.
+{
+  const page = await open("report", reportPath);
+  const tables = await page.evaluate(() => Array.from(document.querySelectorAll("table")).map((t) => ({
+    caption: t.caption ? t.caption.textContent : "",
+    nums: Array.from(t.querySelectorAll("td.num")).map((td) => td.textContent.trim()),
+  })));
+  if (tables.length < 8) fail("report", `expected at least 8 tables, found ${tables.length}`);
+  let count = 0;
+  for (const t of tables) {
+    if (t.nums.length === 0) fail("report", `table "${t.caption}" holds no numbers`);
+    for (const v of t.nums) {
+      count++;
+      if (!/^-?\d+(\.\d+)?$/.test(v) || !Number.isFinite(Number(v))) fail("report", `table "${t.caption}": "${v}" is not a number`);
+    }
+  }
+  const images = await page.evaluate(() => Array.from(document.images).map((i) => ({ src: i.getAttribute("src"), w: i.naturalWidth })));
+  if (images.length < 10) fail("report", `expected at least 10 figures, found ${images.length}`);
+  for (const im of images) if (!(im.w > 0)) fail("report", `figure ${im.src} did not load`);
+  const players = await checkPlayers("report", page, 2);
+  await page.screenshot({ path: `${outDir}/report.png`, fullPage: true });
+  console.log(`report: ${tables.length} tables, ${count} numbers, ${images.length} figures, ${players.length} players`);
+  await page.close();
+}
+
+// One animation page.
+{
+  const page = await open("animation", animationPath);
+  const players = await checkPlayers("animation", page, 1);
+  await page.screenshot({ path: `${outDir}/animation.png`, fullPage: true });
+  console.log(`animation: frame ${players[0].k} after 1.5 s: ${players[0].readout}`);
+  await page.close();
+}
+
+await browser.close();
+if (failures.length) {
+  for (const f of failures) console.error(`FAIL ${f}`);
+  process.exit(1);
+}
+console.log(`browser check passed; screenshots in ${outDir}`);

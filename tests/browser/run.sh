@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The browser check (CI): installs Debian's chromium and playwright-core where missing,
+# writes the report and an animation with the release binary, and loads both in headless
+# Chromium (check.mjs). Screenshots: target/browser/report.png and animation.png.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+if ! command -v chromium >/dev/null 2>&1; then
+    sudo=""
+    [ "$(id -u)" -ne 0 ] && sudo="sudo"
+    $sudo apt-get install -y chromium || { $sudo apt-get update && $sudo apt-get install -y chromium; }
+fi
+if ! command -v node >/dev/null 2>&1; then
+    echo "node is missing: install Node.js (Debian: apt-get install nodejs npm)" >&2
+    exit 1
+fi
+[ -d tests/browser/node_modules/playwright-core ] || npm ci --prefix tests/browser --no-audit --no-fund
+
+out=target/browser
+rm -rf "$out"
+mkdir -p "$out"
+cargo build --release --quiet
+./target/release/dicycle report --out "$out/report"
+./target/release/dicycle simulate --scenario scenarios/fig11-simulationx-initial.toml \
+    --animate "$out/fig11.html" >/dev/null
+CHROMIUM="$(command -v chromium)" node tests/browser/check.mjs \
+    "$out/report/index.html" "$out/fig11.html" "$out"
