@@ -644,7 +644,7 @@ fn table5_iteration1(out: &Path) -> Result<Section, Failure> {
     ];
     best.extend(best_cells(&j, &keys)?);
     best.push(text(
-        "dicycle's ridge lies at lower F; the seed's pick (next row) is close to its 4.45372 m.",
+        "dicycle's best lies at lower F than the seed's pick; the next row is the seed's pick on dicycle's tree.",
     ));
     let mut at = vec![
         text("the seed's pick, θ0 = 0.24, F = 300 N"),
