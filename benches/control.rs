@@ -40,5 +40,11 @@ fn control(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, control);
+// No HTML plots: criterion draws them with plotters, whose text would need a system font
+// (dicycle builds plotters with its embedded font only).
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = control
+}
 criterion_main!(benches);

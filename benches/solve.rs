@@ -100,5 +100,11 @@ fn solves(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, solves);
+// No HTML plots: criterion draws them with plotters, whose text would need a system font
+// (dicycle builds plotters with its embedded font only).
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = solves
+}
 criterion_main!(benches);

@@ -30,5 +30,11 @@ fn sweeps(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, sweeps);
+// No HTML plots: criterion draws them with plotters, whose text would need a system font
+// (dicycle builds plotters with its embedded font only).
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = sweeps
+}
 criterion_main!(benches);
