@@ -9,6 +9,7 @@
 pub mod linear;
 pub mod multibody;
 pub mod nonlinear;
+pub mod trig;
 
 use crate::control::closed_loop::Controller;
 use crate::input::{Affine, Force};

@@ -33,7 +33,7 @@ impl Nonlinear {
 impl Accel for Nonlinear {
     #[inline]
     fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
-        let (s, c) = (y[2] + self.beta).sin_cos();
+        let (s, c) = super::trig::sin_cos(y[2] + self.beta);
         let bc = self.b * c;
         let r1 = force + self.b * s * y[3] * y[3]; // eq. (A): centripetal term moved right
         let r2 = self.bg * s; // eq. (B): gravity moment
@@ -43,7 +43,7 @@ impl Accel for Nonlinear {
 
     #[inline]
     fn accel_q(&self, y: &State<4>, force: f64, torque: f64) -> (f64, f64) {
-        let (s, c) = (y[2] + self.beta).sin_cos();
+        let (s, c) = super::trig::sin_cos(y[2] + self.beta);
         let bc = self.b * c;
         let r1 = force + self.b * s * y[3] * y[3]; // eq. (A): centripetal term moved right
         let r2 = self.bg * s + torque; // eq. (B): gravity moment
