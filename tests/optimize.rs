@@ -48,6 +48,46 @@ fn improves_on_the_grid_and_stays_feasible_within_bounds() {
     assert_eq!(run.end.x, best["end.x"].as_f64().unwrap());
 }
 
+/// The best points lie on the speed limit next to the ridge, an oblique edge a search
+/// in (θ0, F) stalls on. The optimiser must beat a fine grid laid over that corner of
+/// Table 5 (171 × 9 variants, 0.0001 rad × 1 N), which the grid's own best misses.
+#[test]
+fn beats_a_fine_grid_along_the_speed_limit_next_to_the_ridge() {
+    use dicycle::study::sweep;
+    let s = study(TABLE5);
+    let opt = optimize(&s, &Settings::default()).unwrap();
+    let v = opt.to_json(&s);
+    let fine = study(
+        &TABLE5
+            .replace(
+                "{ from = 0.10, to = 0.30, step = 0.01 }",
+                "{ from = 0.245, to = 0.262, step = 0.0001 }",
+            )
+            .replace(
+                "{ from = 250, to = 310, step = 5 }",
+                "{ from = 250, to = 258, step = 1 }",
+            ),
+    );
+    let opts = sweep::Options {
+        out: None,
+        resume: false,
+        progress: false,
+    };
+    let grid = sweep::sweep(&fine, &opts).unwrap().to_json();
+    let (best, grid_best) = (
+        v["best"]["end.x"].as_f64().unwrap(),
+        grid["best"]["end.x"].as_f64().unwrap(),
+    );
+    assert!(
+        best > grid_best,
+        "optimiser {best} m, fine grid {grid_best} m"
+    );
+    assert!(best > v["grid_best"]["end.x"].as_f64().unwrap() + 0.5);
+    // On the limit, and falling forward next to the flip.
+    assert!((v["best"]["max_speed.v"].as_f64().unwrap() - 20.0 / 3.6).abs() < 1e-9);
+    assert_eq!(v["best"]["end.reason"], "fell_forward");
+}
+
 #[test]
 fn handlebar_rule_searches_over_the_lean_sum() {
     let text = TABLE5.replace(

@@ -11,7 +11,7 @@ fn ulps(a: f64, b: f64) -> u64 {
     }
     if a.is_sign_negative() != b.is_sign_negative() {
         // Across zero: count both sides.
-        return (a.abs().to_bits() + b.abs().to_bits()) as u64;
+        return a.abs().to_bits() + b.abs().to_bits();
     }
     a.to_bits().abs_diff(b.to_bits())
 }
@@ -30,7 +30,10 @@ fn within_one_ulp_of_the_correctly_rounded_values() {
         let (x, s_ref, c_ref) = (hex(&c[0]), hex(&c[1]), hex(&c[2]));
         let (s, co) = sin_cos(x);
         let e = ulps(s, s_ref).max(ulps(co, c_ref));
-        assert!(e <= 1, "x = {x:e}: sin {s:e} vs {s_ref:e}, cos {co:e} vs {c_ref:e}");
+        assert!(
+            e <= 1,
+            "x = {x:e}: sin {s:e} vs {s_ref:e}, cos {co:e} vs {c_ref:e}"
+        );
         exact += usize::from(e == 0);
         let (s0, c0) = x.sin_cos();
         libm_exact += usize::from(s0 == s_ref && c0 == c_ref);
@@ -41,7 +44,11 @@ fn within_one_ulp_of_the_correctly_rounded_values() {
     );
     // fdlibm's kernels round correctly about 19 times in 20; a wrong coefficient or a
     // lost reduction tail would drop this far below.
-    assert!(exact * 10 >= cases.len() * 9, "{exact} of {} exact", cases.len());
+    assert!(
+        exact * 10 >= cases.len() * 9,
+        "{exact} of {} exact",
+        cases.len()
+    );
 }
 
 #[test]

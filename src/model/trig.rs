@@ -5,7 +5,9 @@
 //! Everything else, and the cancellation band around ±π/2, goes to `f64::sin_cos`.
 //! Why hand-written, and the measurement: docs/decisions.md. Tests: tests/trig.rs.
 
-// fdlibm k_sin.c / k_cos.c (as in musl): minimax polynomials on [-π/4, π/4].
+// fdlibm k_sin.c / k_cos.c (as in musl): minimax polynomials on [-π/4, π/4]. The digits
+// are fdlibm's, verbatim, so they can be checked against it; each rounds to one double.
+#![allow(clippy::excessive_precision)]
 const S1: f64 = -1.666_666_666_666_663_24e-1;
 const S2: f64 = 8.333_333_333_322_489_46e-3;
 const S3: f64 = -1.984_126_982_985_794_93e-4;

@@ -183,6 +183,8 @@ const TOP_STARTS: usize = 8;
 /// Starts next to a fall-direction flip: the distance peaks there, in a sliver that a
 /// start elsewhere rarely reaches, so every flip gets a start, up to this many.
 const MAX_RIDGE_STARTS: usize = 64;
+/// Ridge starts that go on to an edge search.
+const EDGE_STARTS: usize = 3;
 /// The in-memory grid that picks the starts.
 const MAX_GRID: u64 = 2_000_000;
 
@@ -192,6 +194,8 @@ struct Search {
     evaluations: u64,
     iterations: u64,
     converged: bool,
+    /// For an edge search, the variable it bisected along.
+    ridge: Option<String>,
 }
 
 /// Runs the grid, picks starts (the best feasible variants, and the feasible neighbours
@@ -301,10 +305,29 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
     study.indices(best_k, &mut best_idx);
     let mut notes = Vec::new();
     let vars = variables(study, &best_idx, &mut notes)?;
-    let searches: Vec<Option<Search>> = starts
+    let mut searches: Vec<Option<Search>> = starts
         .par_iter()
         .map(|&(k, m)| search(study, &vars, k, m, settings))
         .collect();
+    // The ridge starts that did best go on along the ridge or speed limit (edge_search).
+    let mut ridge_starts: Vec<(f64, u64, u64)> = starts
+        .iter()
+        .zip(&searches)
+        .filter_map(|(&(k, m), s)| Some((s.as_ref()?.best.score, k, m?)))
+        .collect();
+    ridge_starts.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    ridge_starts.truncate(EDGE_STARTS);
+    let edges: Vec<Option<Search>> = ridge_starts
+        .par_iter()
+        .map(|&(_, k, m)| edge_search(study, &vars, k, m, settings))
+        .collect();
+    if edges.iter().any(Option::is_some) {
+        notes.push(format!(
+            "then followed the ridge or speed limit from the {} best ridge starts: each point bisected to the fall-direction flip (and back to the feasible edge) along one variable, the pattern search over the others",
+            ridge_starts.len()
+        ));
+    }
+    searches.extend(edges);
     let evaluations: u64 = count
         + searches
             .iter()
@@ -319,6 +342,11 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
         first,
         |a, b| if b.best.score > a.best.score { b } else { a },
     );
+    if let Some(name) = &winner.ridge {
+        notes.push(format!(
+            "the best point came from an edge search, bisected along {name}"
+        ));
+    }
     if starts.len() > 1 {
         notes.push(format!(
             "searched from {} starts (the grid best, the next best variants, and every feasible neighbour of a fall-direction flip, where the distance ridge lies); the best result is reported",
@@ -359,73 +387,80 @@ pub fn optimize(study: &Study, settings: &Settings) -> Result<Optimum, StudyErro
     })
 }
 
-/// One pattern search from grid variant `k`; None when that variant is not feasible.
-/// One pattern search from grid variant `k`; None when that variant is not feasible.
-/// With `toward`, a neighbour that falls the other way, the search first walks from `k`
-/// to the ridge between them (bisecting on the fall direction), then back to the last
-/// feasible point (bisecting on feasibility), and starts there: on the speed limit,
-/// next to the ridge, where the best points lie.
-fn search(
-    study: &Study,
-    template: &[Variable],
-    k: u64,
-    toward: Option<u64>,
-    settings: &Settings,
-) -> Option<Search> {
-    let objective = study.objective?;
-    let mut idx = vec![0; study.axes.len()];
-    study.indices(k, &mut idx);
-    // Everything not searched stays at this variant's values.
-    let base = study.variant_at(&idx).ok()?;
-    let vars: Vec<Variable> = template
-        .iter()
-        .map(|v| match &v.kind {
-            Kind::LeanSum { theta, beta, .. } => Variable {
-                kind: Kind::LeanSum {
-                    beta0: base.input.beta,
-                    theta: *theta,
-                    beta: *beta,
+/// The search around one grid variant: its scenario, the variables, and a counter of
+/// the simulations run.
+struct Problem<'a> {
+    study: &'a Study,
+    objective: super::select::Objective,
+    base: Scenario,
+    vars: Vec<Variable>,
+    evaluations: std::cell::Cell<u64>,
+}
+
+impl<'a> Problem<'a> {
+    /// Around grid variant `k`: everything not searched stays at its values.
+    fn new(study: &'a Study, template: &[Variable], k: u64) -> Option<Problem<'a>> {
+        let mut idx = vec![0; study.axes.len()];
+        study.indices(k, &mut idx);
+        let base = study.variant_at(&idx).ok()?;
+        let vars = template
+            .iter()
+            .map(|v| match &v.kind {
+                Kind::LeanSum { theta, beta, .. } => Variable {
+                    kind: Kind::LeanSum {
+                        beta0: base.input.beta,
+                        theta: *theta,
+                        beta: *beta,
+                    },
+                    ..v.clone()
                 },
-                ..v.clone()
-            },
-            Kind::Param(_) => v.clone(),
+                Kind::Param(_) => v.clone(),
+            })
+            .collect();
+        Some(Problem {
+            study,
+            objective: study.objective?,
+            base,
+            vars,
+            evaluations: std::cell::Cell::new(0),
         })
-        .collect();
-    let x0: Vec<f64> = vars
-        .iter()
-        .map(|v| match &v.kind {
-            Kind::Param(_) => study
-                .axes
-                .iter()
-                .zip(&idx)
-                .find(|(a, _)| a.key == v.name)
-                .map(|(a, &i)| a.values[i])
-                .unwrap_or(0.0),
-            Kind::LeanSum { .. } => base.initial.theta + base.input.beta,
-        })
-        .collect();
-    let evaluations = std::cell::Cell::new(0u64);
-    let eval = |x: &[f64]| -> Option<Point> {
-        evaluations.set(evaluations.get() + 1);
-        let mut s = base.clone();
-        apply(&vars, x, &mut s).ok()?;
+    }
+
+    fn run(&self, x: &[f64]) -> Option<(Scenario, Run)> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let mut s = self.base.clone();
+        apply(&self.vars, x, &mut s).ok()?;
         s.validate().ok()?;
         let run = s.setup().ok()?.run().ok()?;
-        if !study.constraints.iter().all(|c| c.holds(&run)) {
+        Some((s, run))
+    }
+
+    /// The point at `x` if it is feasible (the extreme barrier).
+    fn eval(&self, x: &[f64]) -> Option<Point> {
+        let (scenario, run) = self.run(x)?;
+        if !self.study.constraints.iter().all(|c| c.holds(&run)) {
             return None;
         }
-        let score = objective.score(objective.metric.of(&run));
+        let score = self.objective.score(self.objective.metric.of(&run));
         score.is_finite().then(|| Point {
             x: x.to_vec(),
-            scenario: s,
+            scenario,
             run,
             score,
         })
-    };
-    let x_of = |idx: &[usize]| -> Vec<f64> {
-        vars.iter()
+    }
+
+    fn backward(&self, x: &[f64]) -> Option<bool> {
+        Some(self.run(x)?.1.end.reason == crate::sim::EndReason::FellBackward)
+    }
+
+    /// The search variables at grid indices `idx`.
+    fn x_of(&self, idx: &[usize]) -> Vec<f64> {
+        self.vars
+            .iter()
             .map(|v| match &v.kind {
-                Kind::Param(_) => study
+                Kind::Param(_) => self
+                    .study
                     .axes
                     .iter()
                     .zip(idx)
@@ -433,30 +468,46 @@ fn search(
                     .map(|(a, &i)| a.values[i])
                     .unwrap_or(0.0),
                 Kind::LeanSum { .. } => {
-                    let s = study.variant_at(idx).unwrap_or_else(|_| base.clone());
+                    let s = self
+                        .study
+                        .variant_at(idx)
+                        .unwrap_or_else(|_| self.base.clone());
                     s.initial.theta + s.input.beta
                 }
             })
             .collect()
-    };
-    let mut start = eval(&x0)?;
-    if let Some(m) = toward {
-        let mut midx = vec![0; study.axes.len()];
-        study.indices(m, &mut midx);
-        let xm = x_of(&midx);
-        let at =
-            |t: f64| -> Vec<f64> { x0.iter().zip(&xm).map(|(a, b)| a + t * (b - a)).collect() };
-        let backward = |t: f64| -> Option<bool> {
-            evaluations.set(evaluations.get() + 1);
-            let mut s = base.clone();
-            apply(&vars, &at(t), &mut s).ok()?;
-            s.validate().ok()?;
-            Some(s.setup().ok()?.run().ok()?.end.reason == crate::sim::EndReason::FellBackward)
+    }
+
+    fn grid_x(&self, k: u64) -> Vec<f64> {
+        let mut idx = vec![0; self.study.axes.len()];
+        self.study.indices(k, &mut idx);
+        self.x_of(&idx)
+    }
+
+    /// On the segment x(t) = a + t·(b − a), where a falls one way and b the other: the
+    /// best feasible point on a's side next to the flip. Bisects the flip to adjacent
+    /// doubles; if the point there breaks a constraint, bisects back to the feasible
+    /// edge. This is where the best points lie: on the ridge, or on the speed limit
+    /// next to it.
+    fn edge(&self, a: &[f64], b: &[f64]) -> Option<Point> {
+        let at = |t: f64| -> Vec<f64> {
+            a.iter()
+                .zip(b)
+                .zip(&self.vars)
+                .map(|((p, q), v)| (p + t * (q - p)).clamp(v.lower, v.upper))
+                .collect()
         };
-        // The last t in [lo, hi) for which `holds` (true at lo, false at hi).
+        let side = self.backward(a)?;
+        if a == b || self.backward(b).is_none_or(|s| s == side) {
+            return None;
+        }
+        // 2⁻⁴⁶ of the segment: below an ulp of the variables it spans.
         let bisect = |holds: &dyn Fn(f64) -> bool, mut lo: f64, mut hi: f64| {
-            for _ in 0..60 {
+            for _ in 0..46 {
                 let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
                 if holds(mid) {
                     lo = mid;
                 } else {
@@ -465,97 +516,188 @@ fn search(
             }
             lo
         };
-        let side = backward(0.0)?;
-        if xm != x0 && backward(1.0).is_some_and(|b| b != side) {
-            let ridge = bisect(&|t| backward(t) == Some(side), 0.0, 1.0);
-            let edge = if eval(&at(ridge)).is_some() {
-                ridge
-            } else {
-                bisect(&|t| eval(&at(t)).is_some(), 0.0, ridge)
-            };
-            if let Some(p) = eval(&at(edge))
-                && p.score > start.score
-            {
-                start = p;
-            }
+        let ridge = bisect(&|t| self.backward(&at(t)) == Some(side), 0.0, 1.0);
+        if let Some(p) = self.eval(&at(ridge)) {
+            return Some(p);
         }
+        // A feasible point on a's side to bisect from: a itself, or further back.
+        let back = [0.0, -1.0, -2.0, -4.0]
+            .into_iter()
+            .find(|&t| self.backward(&at(t)) == Some(side) && self.eval(&at(t)).is_some())?;
+        let edge = bisect(&|t| self.eval(&at(t)).is_some(), back, ridge);
+        self.eval(&at(edge))
     }
-    let n = vars.len();
-    let mut dirs: Vec<Vec<f64>> = Vec::new();
-    for i in 0..n {
-        for s in [1.0, -1.0] {
-            let mut d = vec![0.0; n];
-            d[i] = s;
-            dirs.push(d);
-        }
-    }
-    for i in 0..n {
-        for j in i + 1..n {
-            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+
+    /// Generalised pattern search from `start` over `pos`, the values of the variables
+    /// `dims` (in whatever coordinates `f` takes), within their bounds, until the mesh is
+    /// below `tol` of each range.
+    fn pattern(
+        &self,
+        dims: &[usize],
+        pos: Vec<f64>,
+        start: Point,
+        f: &dyn Fn(&[f64]) -> Option<Point>,
+        settings: &Settings,
+        ridge: Option<String>,
+    ) -> Search {
+        let pick = |g: fn(&Variable) -> f64| -> Vec<f64> {
+            dims.iter().map(|&i| g(&self.vars[i])).collect()
+        };
+        let (lower, upper) = (pick(|v| v.lower), pick(|v| v.upper));
+        let floor: Vec<f64> = dims
+            .iter()
+            .map(|&i| settings.tol * (self.vars[i].upper - self.vars[i].lower))
+            .collect();
+        let max_evaluations = settings.max_evaluations;
+        let n = pos.len();
+        let mut dirs: Vec<Vec<f64>> = Vec::new();
+        for i in 0..n {
+            for s in [1.0, -1.0] {
                 let mut d = vec![0.0; n];
-                d[i] = si;
-                d[j] = sj;
+                d[i] = s;
                 dirs.push(d);
             }
         }
-    }
-    let mut mesh: Vec<f64> = vars.iter().map(|v| v.step).collect();
-    let floor: Vec<f64> = vars
-        .iter()
-        .map(|v| settings.tol * (v.upper - v.lower))
-        .collect();
-    let mut cur = start.clone();
-    let (mut iterations, mut converged, mut first) = (0u64, false, 0usize);
-    while evaluations.get() < settings.max_evaluations {
-        iterations += 1;
-        let mut moved = false;
-        // Fixed polls, then ± the columns of a Householder basis that turns each
-        // iteration (OrthoMADS): the directions become dense, so the search does not
-        // stall where the feasible set's edge is oblique to the fixed ones.
-        let polls: Vec<Vec<f64>> = dirs
-            .iter()
-            .cloned()
-            .chain(householder(n, iterations))
-            .collect();
-        for kk in 0..polls.len() {
-            let d = &polls[(first + kk) % polls.len()];
-            let y: Vec<f64> = (0..n)
-                .map(|i| (cur.x[i] + mesh[i] * d[i]).clamp(vars[i].lower, vars[i].upper))
+        for i in 0..n {
+            for j in i + 1..n {
+                for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    let mut d = vec![0.0; n];
+                    d[i] = si;
+                    d[j] = sj;
+                    dirs.push(d);
+                }
+            }
+        }
+        let mut mesh = pick(|v| v.step);
+        let (mut pos, mut cur) = (pos, start.clone());
+        let (mut iterations, mut converged, mut first) = (0u64, false, 0usize);
+        while self.evaluations.get() < max_evaluations {
+            iterations += 1;
+            let mut moved = false;
+            // Fixed polls, then ± the columns of a Householder basis that turns each
+            // iteration (OrthoMADS): the directions become dense, so the search does not
+            // stall where the feasible set's edge is oblique to the fixed ones.
+            let polls: Vec<Vec<f64>> = dirs
+                .iter()
+                .cloned()
+                .chain(householder(n, iterations))
                 .collect();
-            if y == cur.x {
-                continue;
+            let mut tried: Vec<Vec<f64>> = Vec::with_capacity(polls.len());
+            for kk in 0..polls.len() {
+                let d = &polls[(first + kk) % polls.len()];
+                let y: Vec<f64> = (0..n)
+                    .map(|i| (pos[i] + mesh[i] * d[i]).clamp(lower[i], upper[i]))
+                    .collect();
+                // In one dimension the turning basis repeats ±1, and clamping can map
+                // two polls to one point: each point is run once.
+                if y == pos || tried.contains(&y) {
+                    continue;
+                }
+                tried.push(y.clone());
+                if let Some(p) = f(&y)
+                    && p.score > cur.score
+                {
+                    (pos, cur) = (y, p);
+                    first = ((first + kk) % polls.len()).min(dirs.len() - 1);
+                    moved = true;
+                    break;
+                }
             }
-            if let Some(p) = eval(&y)
-                && p.score > cur.score
-            {
-                cur = p;
-                first = ((first + kk) % polls.len()).min(dirs.len() - 1);
-                moved = true;
-                break;
+            if moved {
+                // A successful direction is tried again with a longer step.
+                for (m, (lo, hi)) in mesh.iter_mut().zip(lower.iter().zip(&upper)) {
+                    *m = (*m * 2.0).min(hi - lo);
+                }
+            } else {
+                for m in &mut mesh {
+                    *m *= 0.5;
+                }
+                if mesh.iter().zip(&floor).all(|(m, f)| m <= f) {
+                    converged = true;
+                    break;
+                }
             }
         }
-        if moved {
-            // A successful direction is tried again with a longer step.
-            for (m, v) in mesh.iter_mut().zip(&vars) {
-                *m = (*m * 2.0).min(v.upper - v.lower);
-            }
-        } else {
-            for m in &mut mesh {
-                *m *= 0.5;
-            }
-            if mesh.iter().zip(&floor).all(|(m, f)| m <= f) {
-                converged = true;
-                break;
-            }
+        Search {
+            start,
+            best: cur,
+            evaluations: self.evaluations.get(),
+            iterations,
+            converged,
+            ridge,
         }
     }
-    Some(Search {
+}
+
+/// One pattern search from grid variant `k`; None when that variant is not feasible.
+/// With `toward`, a neighbour that falls the other way, the search starts from
+/// [`Problem::edge`] between them: on the ridge or the speed limit next to it.
+fn search(
+    study: &Study,
+    template: &[Variable],
+    k: u64,
+    toward: Option<u64>,
+    settings: &Settings,
+) -> Option<Search> {
+    let pb = Problem::new(study, template, k)?;
+    let x0 = pb.grid_x(k);
+    let mut start = pb.eval(&x0)?;
+    if let Some(m) = toward
+        && let Some(p) = pb.edge(&x0, &pb.grid_x(m))
+        && p.score > start.score
+    {
+        start = p;
+    }
+    let dims: Vec<usize> = (0..pb.vars.len()).collect();
+    Some(pb.pattern(
+        &dims,
+        start.x.clone(),
         start,
-        best: cur,
-        evaluations: evaluations.get(),
-        iterations,
-        converged,
-    })
+        &|x| pb.eval(x),
+        settings,
+        None,
+    ))
+}
+
+/// The edge search from a ridge start: grid variant `k` and its neighbour `m` fall
+/// opposite ways and differ in one variable `j`. For the other variables z, the point
+/// is [`Problem::edge`] along j (between k's and m's values, widened once each way if
+/// the flip has moved out), so the pattern search runs over z along the ridge or the
+/// speed limit, where a search in all variables stalls: both are oblique and one of
+/// them is a discontinuity.
+fn edge_search(
+    study: &Study,
+    template: &[Variable],
+    k: u64,
+    m: u64,
+    settings: &Settings,
+) -> Option<Search> {
+    let pb = Problem::new(study, template, k)?;
+    let (xk, xm) = (pb.grid_x(k), pb.grid_x(m));
+    let j = (0..xk.len()).find(|&i| xk[i] != xm[i])?;
+    let others: Vec<usize> = (0..xk.len()).filter(|&i| i != j).collect();
+    if others.is_empty() {
+        return None;
+    }
+    let (lo_j, hi_j) = (pb.vars[j].lower, pb.vars[j].upper);
+    let d = xm[j] - xk[j];
+    let on_ridge = |z: &[f64]| -> Option<Point> {
+        let with = |v: f64| -> Vec<f64> {
+            let mut x = xk.clone();
+            for (&i, &zi) in others.iter().zip(z) {
+                x[i] = zi;
+            }
+            x[j] = v.clamp(lo_j, hi_j);
+            x
+        };
+        [(0.0, 1.0), (-1.0, 0.0), (1.0, 2.0)]
+            .iter()
+            .find_map(|&(a, b)| pb.edge(&with(xk[j] + a * d), &with(xk[j] + b * d)))
+    };
+    let z0: Vec<f64> = others.iter().map(|&i| xk[i]).collect();
+    let start = on_ridge(&z0)?;
+    let ridge = Some(pb.vars[j].name.clone());
+    Some(pb.pattern(&others, z0, start, &on_ridge, settings, ridge))
 }
 
 /// ± the columns of I − 2vvᵀ for a unit v from the Halton sequence (index `k`).
@@ -633,7 +775,7 @@ impl Optimum {
             "iterations": self.iterations,
             "starts_from": point_json(study, self, &self.start),
             "converged": self.converged,
-            "method": "pattern search with extreme barrier (coordinate and diagonal polls, mesh halving)",
+            "method": "pattern search with extreme barrier (coordinate, diagonal and turning polls, mesh halving), then edge searches along the fall-direction ridge or the constraint edge",
             "notes": self.notes,
             "version": crate::VERSION,
         })
