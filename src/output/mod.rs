@@ -24,10 +24,18 @@ pub fn fmt_num(v: f64) -> String {
 
 /// A one-line description of what a run simulates, for plot and player titles.
 pub fn run_title(scenario: &Scenario) -> String {
+    let drive = match scenario.control.kind {
+        crate::scenario::ControlKind::Lqr => format!(
+            "LQR controller to {} m/s",
+            fmt_num(scenario.control.target_speed)
+        ),
+        crate::scenario::ControlKind::None => {
+            format!("F: {}", scenario.input.force.describe())
+        }
+    };
     format!(
-        "{} model, F: {}, beta = {:.4} rad, theta0 = {:.4} rad, stop rule {}",
+        "{} model, {drive}, beta = {:.4} rad, theta0 = {:.4} rad, stop rule {}",
         scenario.model.name(),
-        scenario.input.force.describe(),
         scenario.input.beta,
         scenario.initial.theta,
         scenario.stop.rule.name()
