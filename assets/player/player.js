@@ -232,7 +232,8 @@
       if (last !== null) self.simT += Math.min(now - last, 100) / 1000 * self.speed;
       last = now;
       var k = self.index(self.simT);
-      self.show(k);
+      var f = k < self.n - 1 ? (self.simT - run.t[k]) / (run.t[k + 1] - run.t[k]) : 0;
+      self.show(k, f);
       if (k >= self.n - 1) { self.pause(); self.button.textContent = "Replay"; return; }
       window.requestAnimationFrame(tick);
     }
@@ -257,25 +258,45 @@
 
   Player.prototype.seek = function (t) { this.pause(); this.show(this.index(t)); };
 
-  Player.prototype.show = function (k) {
+  // The state a fraction f of the way from sample k to k + 1: linear in t, x, ẋ, θ and
+  // positions, normalised-linear in the quaternions, so slow playback stays smooth.
+  Player.prototype.frame = function (k, f) {
+    var run = this.run, k1 = Math.min(k + 1, this.n - 1);
+    var mix = function (a) { return a[k] + f * (a[k1] - a[k]); };
+    var p0 = run.poses[k], p1 = run.poses[k1], pose = p0;
+    if (f > 0) {
+      pose = new Array(p0.length);
+      for (var o = 0; o < p0.length; o += 7) {
+        for (var i = 0; i < 3; i++) pose[o + i] = p0[o + i] + f * (p1[o + i] - p0[o + i]);
+        var sgn = p0[o + 3] * p1[o + 3] + p0[o + 4] * p1[o + 4] + p0[o + 5] * p1[o + 5] + p0[o + 6] * p1[o + 6] < 0 ? -1 : 1;
+        var q = [0, 0, 0, 0], n = 0;
+        for (i = 0; i < 4; i++) { q[i] = p0[o + 3 + i] + f * (sgn * p1[o + 3 + i] - p0[o + 3 + i]); n += q[i] * q[i]; }
+        n = Math.sqrt(n) || 1;
+        for (i = 0; i < 4; i++) pose[o + 3 + i] = q[i] / n;
+      }
+    }
+    return { t: mix(run.t), x: mix(run.x), xdot: mix(run.xdot), theta: mix(run.theta), pose: pose };
+  };
+
+  Player.prototype.show = function (k, f) {
     var run = this.run;
+    f = f || 0;
     this.k = k;
-    this.simT = Math.max(this.simT, run.t[k]);
     if (!this.playing) this.simT = run.t[k];
     this.scrub.value = k;
-    var v = run.xdot[k], th = run.theta[k];
-    var text = "t = " + run.t[k].toFixed(3) + " s   x = " + fixed(run.x[k], 4) + " m   \u1e8b = " +
+    var fr = this.frame(k, f), v = fr.xdot, th = fr.theta;
+    var text = "t = " + fr.t.toFixed(3) + " s   x = " + fixed(fr.x, 4) + " m   \u1e8b = " +
       fixed(v, 4) + " m/s (" + fixed(v * 3.6, 2) + " km/h)   \u03b8 = " + fixed(th, 4) + " rad (" +
       fixed(th * DEG, 2) + "\u00b0)";
     if (k === this.n - 1) text += "   end: " + run.end.reason + " at " + run.end.t.toFixed(4) + " s";
     this.readout.textContent = text;
-    this.draw3d(k);
-    this.drawSide(k);
+    this.draw3d(fr);
+    this.drawSide(fr);
     this.drawn++;
   };
 
-  Player.prototype.draw3d = function (k) {
-    var c = this.view3d, ctx = c.ctx, run = this.run, x = run.x[k];
+  Player.prototype.draw3d = function (fr) {
+    var c = this.view3d, ctx = c.ctx, run = this.run, x = fr.x;
     ctx.fillStyle = "#f4f6fa";
     ctx.fillRect(0, 0, c.w, c.h);
     var target = [x, 0, 0.7];
@@ -288,14 +309,14 @@
     ctx.strokeStyle = "#bf616a";
     ctx.lineWidth = 2;
     line(ctx, cam, [run.x[0], -1.5, 0], [run.x[0], 1.5, 0]);
-    drawBodies(ctx, cam, this.bodies, run.poses[k]);
+    drawBodies(ctx, cam, this.bodies, fr.pose);
     ctx.fillStyle = "#3b4252";
     ctx.font = "12px sans-serif";
     ctx.fillText("3D view (red line: start)", 8, 16);
   };
 
-  Player.prototype.drawSide = function (k) {
-    var c = this.viewSide, ctx = c.ctx, run = this.run, x = run.x[k];
+  Player.prototype.drawSide = function (fr) {
+    var c = this.viewSide, ctx = c.ctx, run = this.run, x = fr.x;
     var s = (c.h - 40) / 2.0;
     var cam = side(x, 0, s, c.w, c.h);
     ctx.fillStyle = "#ffffff";
@@ -314,7 +335,7 @@
     }
     ctx.strokeStyle = "#bf616a";
     line(ctx, cam, [run.x[0], 0, 0], [run.x[0], 2, 0]);
-    drawBodies(ctx, cam, this.bodies, run.poses[k]);
+    drawBodies(ctx, cam, this.bodies, fr.pose);
     ctx.fillStyle = "#3b4252";
     ctx.font = "12px sans-serif";
     ctx.fillText("side view, from the rider's right", 8, 16);

@@ -107,6 +107,21 @@ async function checkPlayers(name, page, minPlayers) {
   const players = await checkPlayers("animation", page, 1);
   await page.screenshot({ path: `${outDir}/animation.png`, fullPage: true });
   console.log(`animation: frame ${players[0].k} after 1.5 s: ${players[0].readout}`);
+  // The speed menu: at 0.25x, one second of play covers about 0.25 s of the run.
+  await page.selectOption(".dicycle-player select", "0.25");
+  await page.click(".dicycle-player .dp-play"); // Replay from the start
+  await page.waitForTimeout(1000);
+  const t = await page.evaluate(() => window.dicycle.players[0].simT);
+  if (!(t > 0.1 && t < 0.5)) fail("animation", `at 0.25x speed, 1 s of play reached t = ${t} s`);
+  // Scrubbing pauses and shows that sample.
+  await page.evaluate(() => {
+    const s = document.querySelector(".dicycle-player .dp-scrub");
+    s.value = "40";
+    s.dispatchEvent(new Event("input"));
+  });
+  const scrubbed = await page.evaluate(() => ({ k: window.dicycle.players[0].k, playing: window.dicycle.players[0].playing }));
+  if (scrubbed.k !== 40 || scrubbed.playing) fail("animation", `scrub to 40 gave frame ${scrubbed.k}, playing ${scrubbed.playing}`);
+  console.log(`animation: 0.25x speed reached t = ${t.toFixed(3)} s in 1 s; scrub ok`);
   await page.close();
 }
 
