@@ -408,21 +408,21 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 false => (setup.run().map_err(fail)?, None),
             };
             let json = output::run_json(&scenario, &run);
-            if let (Some(file), Some(samples)) = (&animate, &samples) {
-                let data = output::animate::player_json(
-                    &output::run_title(&scenario),
-                    &scenario,
-                    &run,
-                    samples,
-                    &output::animate::Scene::of(&setup, &scenario, samples),
-                );
-                write(file, &output::animate::animation_html(&data))?;
-            }
-            if let (Some(dir), Some(samples)) = (&out, &samples) {
+            if let Some(samples) = &samples {
+                // Poses once, for poses.csv and the player alike.
                 let poses = setup.poses(samples);
-                let tree = setup.multibody.as_deref().zip(poses.as_deref());
-                output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
-                    .map_err(Failure::Run)?;
+                if let Some(dir) = &out {
+                    let tree = setup.multibody.as_deref().zip(poses.as_deref());
+                    output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
+                        .map_err(Failure::Run)?;
+                }
+                if let Some(file) = &animate {
+                    let scene = output::animate::Scene::of(&setup, &scenario, samples, poses);
+                    let title = output::run_title(&scenario);
+                    let data =
+                        output::animate::player_json(&title, &scenario, &run, samples, &scene);
+                    write(file, &output::animate::animation_html(&data))?;
+                }
             }
             match format {
                 Format::Json => println!("{json:#}"),

@@ -1,18 +1,7 @@
 //! The command line: outputs, and bad input → exit 2 with a one-line message naming the field.
 
-use std::process::Command;
-
-fn dicycle(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::dicycle;
 
 fn tmp(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("dicycle-cli-{}", std::process::id()));
@@ -457,7 +446,7 @@ fn relative_component_paths_survive_out_dir() {
     let dir = std::env::temp_dir().join(format!("dicycle-rel-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let d = dir.display().to_string();
-    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dicycle"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
             "simulate",

@@ -27,9 +27,15 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The scene of a run: the tree's bodies for the multibody model, a sketch otherwise.
-    pub fn of(setup: &Setup, scenario: &Scenario, samples: &[Sample]) -> Scene {
-        match (&setup.multibody, setup.poses(samples)) {
+    /// The scene of a run: the tree's bodies with `poses` (the run's
+    /// [`Setup::poses`]) for the multibody model, a sketch otherwise.
+    pub fn of(
+        setup: &Setup,
+        scenario: &Scenario,
+        samples: &[Sample],
+        poses: Option<Vec<PoseRow>>,
+    ) -> Scene {
+        match (&setup.multibody, poses) {
             (Some(tree), Some(rows)) => Scene::multibody(tree, rows),
             _ => Scene::schematic(&scenario.vehicle, scenario.input.beta, samples),
         }

@@ -235,6 +235,14 @@ impl Csv {
     }
 }
 
+fn table(caption: &str, head: &[&str], rows: Vec<Vec<Cell>>) -> Table {
+    Table {
+        caption: caption.into(),
+        head: head.iter().map(|h| h.to_string()).collect(),
+        rows,
+    }
+}
+
 fn text(s: &str) -> Cell {
     Cell::Text(s.into())
 }
@@ -270,9 +278,13 @@ fn subdir(out: &Path, id: &str) -> Result<std::path::PathBuf, Failure> {
     Ok(dir)
 }
 
-/// A bundled scenario, as `simulate --out DIR/<stem> --plot` runs it; returns its
-/// summary.json and, with `player`, the animation's fragment.
-fn simulate(out: &Path, path: &str, player: bool) -> Result<(Json, Option<String>), Failure> {
+/// A bundled scenario, as `simulate --out DIR/<stem> --plot` runs it; returns the
+/// scenario, its summary.json and, with `player`, the animation's fragment.
+fn simulate(
+    out: &Path,
+    path: &str,
+    player: bool,
+) -> Result<(Scenario, Json, Option<String>), Failure> {
     let s = scenario(path)?;
     let id = bundled::stem(path);
     let dir = subdir(out, id)?;
@@ -285,14 +297,12 @@ fn simulate(out: &Path, path: &str, player: bool) -> Result<(Json, Option<String
     let tree = setup.multibody.as_deref().zip(poses.as_deref());
     output::write_run_dir(&dir, &s, &run, &samples, &json, tree, true).map_err(Failure::Run)?;
     let fragment = player.then(|| {
-        let scene = match (setup.multibody.as_deref(), poses) {
-            (Some(tree), Some(rows)) => animate::Scene::multibody(tree, rows),
-            _ => animate::Scene::schematic(&s.vehicle, s.input.beta, &samples),
-        };
+        let scene = animate::Scene::of(&setup, &s, &samples, poses);
         let data = animate::player_json(&output::run_title(&s), &s, &run, &samples, &scene);
         animate::player_fragment(&format!("run-{id}"), &data)
     });
-    Ok((Json::load(out, &format!("{id}/summary.json"))?, fragment))
+    let summary = Json::load(out, &format!("{id}/summary.json"))?;
+    Ok((s, summary, fragment))
 }
 
 /// A bundled study, as `sweep --out DIR/<stem> --plot` runs it; returns its summary.json,
@@ -459,7 +469,9 @@ fn simulink_runs(out: &Path) -> Result<Section, Failure> {
     let mut commands = Vec::new();
     let mut setup = String::new();
     for (n, path, seed_says, why) in figs {
-        let (j, _) = simulate(out, path, false)?;
+        let (s, j, _) = simulate(out, path, false)?;
+        // The four files differ only in the force.
+        setup = describe_varied(&s, &["input.force"]);
         let id = bundled::stem(path);
         let mut row = vec![
             text(&format!("Fig. {n}")),
@@ -474,7 +486,6 @@ fn simulink_runs(out: &Path) -> Result<Section, Failure> {
             &format!("Fig. {n}: x, θ and ẋ against t ({id})"),
         ));
         commands.push(simulate_command(path));
-        setup = describe(&scenario(path)?);
     }
     let mut head = vec!["figure", "F [N]", "seed"];
     head.extend(RUN_HEAD);
@@ -483,19 +494,11 @@ fn simulink_runs(out: &Path) -> Result<Section, Failure> {
         id: "simulink".into(),
         title: "Simulink runs (seed Fig. 7-10)".into(),
         intro: "The seed's Simulink block diagram solves the linearised model (eq. 9-12) with a step force and stops when the user has fallen, |θ| ≥ 90°. dicycle runs the same model exactly (the linear model also has a closed-form solution, docs/model.md).".into(),
-        setup: setup.replace(
-            "F: step 90.0 N at 0.0 s",
-            "F: a step of 65, 82, 50 or 90 N at t = 0",
-        ),
+        setup,
         commands,
         figures,
-        tables: vec![Table {
-            caption: "The four Simulink runs".into(),
-            head: head.into_iter().map(String::from).collect(),
-            rows,
-        }],
-        player: None,
-        notes: vec![],
+        tables: vec![table("The four Simulink runs", &head, rows)],
+        ..Default::default()
     })
 }
 
@@ -556,52 +559,35 @@ fn table4(out: &Path) -> Result<Section, Failure> {
             .map(|f| figure(f, "Distance at the fall against F (Table 4 grid)"))
             .collect(),
         tables: vec![
-            Table {
-                caption: "Class boundaries".into(),
-                head: ["boundary", "dicycle [N]", "seed", "why they differ"]
-                    .map(String::from)
-                    .into(),
-                rows,
-            },
-            Table {
-                caption: "Classes over the grid".into(),
-                head: ["class", "from F [N]", "to F [N]", "variants"]
-                    .map(String::from)
-                    .into(),
-                rows: classes,
-            },
+            table("Class boundaries", &["boundary", "dicycle [N]", "seed", "why they differ"], rows),
+            table("Classes over the grid", &["class", "from F [N]", "to F [N]", "variants"], classes),
         ],
-        player: None,
-        notes: vec![],
+        ..Default::default()
     })
 }
 
 fn fig11(out: &Path) -> Result<Section, Failure> {
     let path = "scenarios/fig11-simulationx-initial.toml";
-    let (j, player) = simulate(out, path, true)?;
+    let (s, j, player) = simulate(out, path, true)?;
     let id = bundled::stem(path);
     Ok(Section {
         id: "fig11".into(),
         title: "SimulationX initial run (seed Fig. 11)".into(),
         intro: "The first SimulationX run: the Simulink optimum's force and lean with an unoptimised tilt of 15°. dicycle builds the seed's component vehicle (Tables 2-3, models/seed-transporter.toml) as a multibody tree and stops when the handlebar reaches the ground.".into(),
-        setup: describe(&scenario(path)?),
+        setup: describe(&s),
         commands: vec![
             simulate_command(path),
             format!("dicycle simulate --scenario {path} --animate fig11.html"),
         ],
         figures: vec![figure(format!("{id}/plot.svg"), "Fig. 11: x, θ and ẋ against t")],
-        tables: vec![Table {
-            caption: "Fig. 11".into(),
-            head: ["quantity", "seed", "dicycle", "why they differ"].map(String::from).into(),
-            rows: vec![
+        tables: vec![table("Fig. 11", &["quantity", "seed", "dicycle", "why they differ"], vec![
                 vec![text("end"), seed("the user falls (forward) \"due to the initial inertia\""), j.text("/end/reason")?, text("Agrees.")],
                 vec![text("max speed [m/s]"), seed("about 0.6"), j.num("/max_speed/v", 3)?, text("Agrees to the seed's reading of its plot.")],
                 vec![text("t at the fall [s]"), seed("(not given)"), j.num("/end/t", 4)?, text("")],
                 vec![text("x at the fall [m]"), seed("(not given; \"not enough force to propel the segway forward\")"), j.num("/end/x", 4)?, text("Agrees: the base rolls back.")],
-            ],
-        }],
+            ])],
         player,
-        notes: vec![],
+        ..Default::default()
     })
 }
 
@@ -680,19 +666,10 @@ fn table5_iteration1(out: &Path) -> Result<Section, Failure> {
             })
             .collect(),
         tables: vec![
-            Table {
-                caption: "Iteration 1".into(),
-                head: head.into_iter().map(String::from).collect(),
-                rows: vec![best, at],
-            },
-            Table {
-                caption: "Counts".into(),
-                head: ["variants", "feasible (≤ 20 km/h)"].map(String::from).into(),
-                rows: vec![vec![j.num("/counts/variants", 0)?, counts_cell(&j)?]],
-            },
+            table("Iteration 1", &head, vec![best, at]),
+            table("Counts", &["variants", "feasible (≤ 20 km/h)"], vec![vec![j.num("/counts/variants", 0)?, counts_cell(&j)?]]),
         ],
-        player: None,
-        notes: vec![],
+        ..Default::default()
     })
 }
 
@@ -722,9 +699,9 @@ fn table5_iteration2(out: &Path) -> Result<Section, Failure> {
             .into_iter()
             .map(|f| figure(f, "Fig. 13: distance against F at θ0 = 0.24 rad"))
             .collect(),
-        tables: vec![Table {
-            caption: "Iteration 2".into(),
-            head: [
+        tables: vec![table(
+            "Iteration 2",
+            &[
                 "variant",
                 "seed",
                 "F [N]",
@@ -732,13 +709,10 @@ fn table5_iteration2(out: &Path) -> Result<Section, Failure> {
                 "max |ẋ| [m/s]",
                 "end",
                 "why they differ",
-            ]
-            .map(String::from)
-            .into(),
-            rows: vec![best, at],
-        }],
-        player: None,
-        notes: vec![],
+            ],
+            vec![best, at],
+        )],
+        ..Default::default()
     })
 }
 
@@ -768,16 +742,10 @@ fn optimum(out: &Path) -> Result<Section, Failure> {
         setup: describe_study(&st),
         commands: vec![format!("dicycle optimize {path} --format json")],
         figures: vec![],
-        tables: vec![Table {
-            caption: "Optimum within the Table 5 bounds".into(),
-            head: ["point", "seed", "θ0 [rad]", "F [N]", "distance [m]", "max |ẋ| [m/s]"]
-                .map(String::from)
-                .into(),
-            rows: vec![
+        tables: vec![table("Optimum within the Table 5 bounds", &["point", "seed", "θ0 [rad]", "F [N]", "distance [m]", "max |ẋ| [m/s]"], vec![
                 row("the grid's best (iteration 1)", "4.45372 m", "grid_best")?,
                 row("the optimiser's best", "(the seed refined by hand: 5.1761 m)", "best")?,
-            ],
-        }],
+            ])],
         player: None,
         notes: vec![format!(
             "{} evaluations; active constraints at the optimum: {}.",
@@ -813,15 +781,8 @@ fn beta_effect(out: &Path) -> Result<Section, Failure> {
             .into_iter()
             .map(|f| figure(f, "Fig. 14: distance against β"))
             .collect(),
-        tables: vec![Table {
-            caption: "β effect".into(),
-            head: ["variant", "seed", "β [rad]", "distance [m]", "max |ẋ| [m/s]", "end", "why they differ"]
-                .map(String::from)
-                .into(),
-            rows: vec![best, mid],
-        }],
-        player: None,
-        notes: vec![],
+        tables: vec![table("β effect", &["variant", "seed", "β [rad]", "distance [m]", "max |ẋ| [m/s]", "end", "why they differ"], vec![best, mid])],
+        ..Default::default()
     })
 }
 
@@ -873,15 +834,8 @@ fn comparison(out: &Path) -> Result<Section, Failure> {
             .into_iter()
             .map(|f| figure(f, "Fig. 15-16: x, θ and ẋ of every model on one chart"))
             .collect(),
-        tables: vec![Table {
-            caption: "Models compared".into(),
-            head: ["model", "seed", "end", "t at the end [s]", "distance [m]", "max |ẋ| [m/s]", "≤ 20 km/h", "why they differ"]
-                .map(String::from)
-                .into(),
-            rows,
-        }],
-        player: None,
-        notes: vec![],
+        tables: vec![table("Models compared", &["model", "seed", "end", "t at the end [s]", "distance [m]", "max |ẋ| [m/s]", "≤ 20 km/h", "why they differ"], rows)],
+        ..Default::default()
     })
 }
 
@@ -911,11 +865,12 @@ fn controlled(out: &Path) -> Result<Section, Failure> {
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut commands = Vec::new();
-    let mut player = None;
+    let (mut player, mut setup) = (None, String::new());
     for (path, what, animate) in rides {
-        let (j, p) = simulate(out, path, animate)?;
+        let (s, j, p) = simulate(out, path, animate)?;
         if p.is_some() {
-            player = p;
+            // The section describes the ride it animates.
+            (player, setup) = (p, describe(&s));
         }
         let id = bundled::stem(path);
         rows.push(vec![
@@ -939,17 +894,11 @@ fn controlled(out: &Path) -> Result<Section, Failure> {
         id: "controlled".into(),
         title: "A controlled ride (seed Sec. 5.2, beyond the report)".into(),
         intro: "The seed recommends a controller that keeps the rider balanced and the speed in check but builds none. dicycle's LQR balance and speed controller (docs/control.md) runs on the nonlinear model, with a reference governor that keeps the speed under 20 km/h.".into(),
-        setup: describe(&scenario("scenarios/ride-10m.toml")?),
+        setup,
         commands,
         figures,
-        tables: vec![Table {
-            caption: "Controlled rides (the seed has no numbers to compare)".into(),
-            head: ["scenario", "what", "end", "t at the end [s]", "x at the end [m]", "max |ẋ| [m/s]", "max |F| [N]", "max |θ + β| [rad]", "stayed up"]
-                .map(String::from)
-                .into(),
-            rows,
-        }],
+        tables: vec![table("Controlled rides (the seed has no numbers to compare)", &["scenario", "what", "end", "t at the end [s]", "x at the end [m]", "max |ẋ| [m/s]", "max |F| [N]", "max |θ + β| [rad]", "stayed up"], rows)],
         player,
-        notes: vec![],
+        ..Default::default()
     })
 }

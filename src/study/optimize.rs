@@ -438,6 +438,11 @@ impl<'a> Problem<'a> {
     /// The point at `x` if it is feasible (the extreme barrier).
     fn eval(&self, x: &[f64]) -> Option<Point> {
         let (scenario, run) = self.run(x)?;
+        self.point(x, scenario, run)
+    }
+
+    /// A finished run at `x` as a point, if it is feasible.
+    fn point(&self, x: &[f64], scenario: Scenario, run: Run) -> Option<Point> {
         if !self.study.constraints.iter().all(|c| c.holds(&run)) {
             return None;
         }
@@ -521,9 +526,13 @@ impl<'a> Problem<'a> {
             return Some(p);
         }
         // A feasible point on a's side to bisect from: a itself, or further back.
-        let back = [0.0, -1.0, -2.0, -4.0]
-            .into_iter()
-            .find(|&t| self.backward(&at(t)) == Some(side) && self.eval(&at(t)).is_some())?;
+        let back = [0.0, -1.0, -2.0, -4.0].into_iter().find(|&t| {
+            let x = at(t);
+            self.run(&x).is_some_and(|(s, run)| {
+                (run.end.reason == crate::sim::EndReason::FellBackward) == side
+                    && self.point(&x, s, run).is_some()
+            })
+        })?;
         let edge = bisect(&|t| self.eval(&at(t)).is_some(), back, ridge);
         self.eval(&at(edge))
     }
