@@ -12,8 +12,8 @@ use crate::model::multibody::{self, Reduced};
 use crate::model::nonlinear::Nonlinear;
 use crate::model::{Accel, Driven, ModelKind, Planar, Push};
 use crate::ode::{
-    self, Dense, Direction, EventSpec, Events, Observer, Options, SolveError, State, Stats, Stop,
-    System,
+    self, Dense, Direction, EventSpec, Events, LinearForm, MAX_EVENTS, Observer, Options,
+    SolveError, State, Stats, Stop, System,
 };
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -138,9 +138,9 @@ pub struct Start {
 /// What a controlled run adds (docs/control.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ClosedLoop {
-    /// max |F| of the motor [N], over step ends and saturation events.
+    /// max |F| of the motor [N], exact: over step ends and located dF/dt = 0 roots.
     pub max_force: f64,
-    /// max |θ + β| [rad], exact (θ̇ = 0 roots between steps).
+    /// max |θ + β| [rad], exact (located θ̇ = 0 roots).
     pub max_lean: f64,
     /// Time the motor force sat at its limit [s], from located saturation events.
     pub saturated_time: f64,
@@ -179,12 +179,14 @@ enum Ev {
     /// The unsaturated motor force crosses ±limit.
     SatHigh,
     SatLow,
+    /// dF/dt = 0: a motor-force extremum.
+    ForcePeak,
     XMax,
 }
 
 struct RunEvents<'a> {
-    specs: [EventSpec; 7],
-    kinds: [Ev; 7],
+    specs: [EventSpec; MAX_EVENTS],
+    kinds: [Ev; MAX_EVENTS],
     count: usize,
     /// Added to θ before comparing with ±π/2: 0 for `theta`, β for `handlebar`.
     offset: f64,
@@ -201,8 +203,8 @@ impl<'a> RunEvents<'a> {
             terminal,
         };
         // Filled in place: building a solve allocates nothing.
-        let mut specs = [spec(Direction::Either, false); 7];
-        let mut kinds = [Ev::Peak; 7];
+        let mut specs = [spec(Direction::Either, false); MAX_EVENTS];
+        let mut kinds = [Ev::Peak; MAX_EVENTS];
         let mut count = 0;
         let mut add = |k: Ev, sp: EventSpec| {
             specs[count] = sp;
@@ -216,6 +218,7 @@ impl<'a> RunEvents<'a> {
             add(Ev::Lean, spec(Direction::Either, false));
             add(Ev::SatHigh, spec(Direction::Either, false));
             add(Ev::SatLow, spec(Direction::Either, false));
+            add(Ev::ForcePeak, spec(Direction::Either, false));
         }
         if setup.x_max.is_some() {
             add(Ev::XMax, spec(Direction::Rising, true));
@@ -257,16 +260,72 @@ impl Events<4> for RunEvents<'_> {
             (0, None) => y[2] + self.offset - FRAC_PI_2,
             (1, None) => y[2] + self.offset + FRAC_PI_2,
             (2, _) => dydt[1],
-            _ => self.extra(i, t, y),
+            _ => self.extra(i, t, y, dydt),
+        }
+    }
+
+    fn linear(&self, i: usize, t: f64) -> Option<LinearForm<4>> {
+        // The 3D handlebar angle has no linear form: it is sampled (ode::INTERIOR_SAMPLES).
+        let fall = |c: f64| match self.handlebar {
+            Some(m) => m.handlebar_planar.map(|(offset, k)| LinearForm {
+                a: State::<4>::new(k[0], 0.0, k[1], 0.0),
+                b: State::zeros(),
+                c: [offset + c, 0.0, 0.0],
+            }),
+            None => Some(LinearForm::component(2, self.offset + c)),
+        };
+        let law = || {
+            let c = self
+                .control
+                .expect("controller events come with a controller");
+            c.raw_linear(c.reference.ramping_at(t))
+        };
+        match self.kinds[i] {
+            Ev::FallForward => fall(-FRAC_PI_2),
+            Ev::FallBackward => fall(FRAC_PI_2),
+            Ev::Peak => Some(LinearForm {
+                a: State::zeros(),
+                b: State::<4>::new(0.0, 1.0, 0.0, 0.0),
+                c: [0.0; 3],
+            }),
+            Ev::Lean => Some(LinearForm::component(3, 0.0)),
+            Ev::SatHigh | Ev::SatLow => {
+                let (a, mut c) = law();
+                let limit = self.control.map_or(0.0, |c| c.force_limit);
+                c[0] += if self.kinds[i] == Ev::SatHigh {
+                    -limit
+                } else {
+                    limit
+                };
+                Some(LinearForm {
+                    a,
+                    b: State::zeros(),
+                    c,
+                })
+            }
+            Ev::ForcePeak => {
+                let (a, c) = law();
+                Some(LinearForm {
+                    a: State::zeros(),
+                    b: a,
+                    c: [c[1], 2.0 * c[2], 0.0],
+                })
+            }
+            Ev::XMax => Some(LinearForm::component(0, -self.x_max)),
         }
     }
 }
 
 impl RunEvents<'_> {
     #[inline(never)]
-    fn extra(&self, i: usize, t: f64, y: &State<4>) -> f64 {
+    fn extra(&self, i: usize, t: f64, y: &State<4>, dydt: &State<4>) -> f64 {
         match self.kinds[i] {
             Ev::Lean => y[3],
+            Ev::ForcePeak => {
+                let c = self.control.expect("force extrema come with a controller");
+                let (a, k) = c.raw_linear(c.reference.ramping_at(t));
+                a.dot(dydt) + k[1] + 2.0 * k[2] * t
+            }
             Ev::SatHigh | Ev::SatLow => {
                 let c = self
                     .control
@@ -291,14 +350,13 @@ impl RunEvents<'_> {
 struct Peak<'a> {
     best: MaxSpeed,
     samples: Option<SampleSink<'a>>,
-    kinds: [Ev; 7],
+    kinds: [Ev; MAX_EVENTS],
     control: Option<&'a Controller>,
     beta: f64,
     max_force: f64,
     max_lean: f64,
     sat_time: f64,
     sat_since: Option<f64>,
-    last_t: f64,
 }
 
 struct SampleSink<'a> {
@@ -343,7 +401,6 @@ impl Observer<4> for Peak<'_> {
             }
             // Re-read the state (a restart can change it without a crossing).
             self.sat_since = self.saturated(t_until, y).then_some(t_until);
-            self.last_t = t_until;
         }
         if let (Some(sink), Some(dense)) = (self.samples.as_mut(), dense) {
             loop {
@@ -370,6 +427,13 @@ impl Observer<4> for Peak<'_> {
         match self.kinds[index] {
             Ev::Peak => self.offer(t, y[1]),
             Ev::Lean => self.max_lean = self.max_lean.max((y[2] + self.beta).abs()),
+            Ev::ForcePeak => {
+                if let Some(c) = self.control {
+                    self.max_force = self
+                        .max_force
+                        .max(c.force(t, y, c.reference.ramping_at(t)).abs());
+                }
+            }
             Ev::SatHigh | Ev::SatLow => {
                 match self.sat_since.take() {
                     Some(t0) => self.sat_time += t - t0,
@@ -490,7 +554,6 @@ impl Setup {
             max_lean: (self.y0[2] + self.planar.beta).abs(),
             sat_time: 0.0,
             sat_since: None,
-            last_t: 0.0,
         };
         if let Some(c) = control {
             peak.max_force = c.force(0.0, &self.y0, c.reference.ramping_at(0.0)).abs();

@@ -258,3 +258,127 @@ fn non_finite_state_is_an_error() {
         .is_err()
     );
 }
+
+/// A level on y = sin t, crossed as an event that is linear in the state (or not).
+struct Graze {
+    specs: Vec<EventSpec>,
+    level: f64,
+    linear: bool,
+}
+impl Events<2> for Graze {
+    fn specs(&self) -> &[EventSpec] {
+        &self.specs
+    }
+    fn value(&self, _i: usize, _t: f64, y: &State<2>, _d: &State<2>) -> f64 {
+        if self.linear {
+            y[0] - self.level
+        } else {
+            // Monotone in y, but not linear: only sampled.
+            (y[0] - self.level).tanh()
+        }
+    }
+    fn linear(&self, _i: usize, _t: f64) -> Option<ode::LinearForm<2>> {
+        self.linear
+            .then(|| ode::LinearForm::component(0, -self.level))
+    }
+}
+
+fn graze_run(level: f64, linear: bool, terminal: bool, h: f64) -> (Option<f64>, Vec<(usize, f64)>) {
+    let ev = Graze {
+        specs: vec![EventSpec {
+            direction: Direction::Either,
+            terminal,
+        }],
+        level,
+        linear,
+    };
+    let opts = Options {
+        fixed_step: Some(h),
+        ..Options::default()
+    };
+    let mut rec = Record::default();
+    let out = ode::integrate(
+        Oscillator,
+        ode::Dop853,
+        opts,
+        0.0,
+        State::<2>::new(0.0, 1.0),
+        2.5,
+        &[],
+        &ev,
+        &mut rec,
+    )
+    .unwrap();
+    let t = matches!(out.stop, Stop::Event(0)).then_some(out.t);
+    (t, rec.0)
+}
+
+/// Fixed steps of 0.5 s: the step [1.5, 2] spans sin's peak at π/2, and both its ends
+/// (sin 1.5 = 0.9975, sin 2 = 0.909) lie below a level just under 1, so only the dense
+/// polynomial shows the two crossings.
+#[test]
+fn a_level_grazed_within_one_step_is_found() {
+    for eps in [1e-3f64, 1e-4, 1e-6] {
+        let level = 1.0 - eps;
+        let exact = level.asin();
+        // DOP853 with h = 0.5 is good to ~1e-8 in y; the root is ill-conditioned by
+        // 1/cos(t) ~ 1/sqrt(2 eps).
+        let tol = 1e-7 / eps.sqrt();
+        let (t, _) = graze_run(level, true, true, 0.5);
+        let t = t.unwrap_or_else(|| panic!("eps {eps}: the graze was missed"));
+        assert!((t - exact).abs() < tol, "eps {eps}: {t} vs {exact}");
+        // Non-terminal: both roots, in order, inside the same step.
+        let (_, roots) = graze_run(level, true, false, 0.5);
+        assert_eq!(roots.len(), 2, "eps {eps}: {roots:?}");
+        assert!((roots[0].1 - exact).abs() < tol);
+        let second = std::f64::consts::PI - exact;
+        assert!((roots[1].1 - second).abs() < tol, "{roots:?} vs {second}");
+    }
+}
+
+/// An event without a linear form is also sampled inside the step: a wide graze is seen,
+/// one narrower than the samples is the documented limit.
+#[test]
+fn an_event_without_a_linear_form_is_sampled_inside_the_step() {
+    // Samples at t = 1.25, 1.5, 1.75: sin(1.5) = 0.9975 > 0.99.
+    let (t, _) = graze_run(0.99, false, true, 1.0);
+    let exact = 0.99f64.asin();
+    // DOP853 with h = 1 is good to ~1e-6 here.
+    assert!((t.expect("found by the interior sample") - exact).abs() < 1e-4);
+    let (t, _) = graze_run(0.99, true, true, 1.0);
+    assert!((t.unwrap() - exact).abs() < 1e-4);
+}
+
+/// A stiff problem that explicit steps can only crawl through: the solve says it stalled
+/// after one window of steps instead of running to the 10-million-step cap.
+#[test]
+fn a_stalled_solve_fails_early_and_says_so() {
+    struct Stiff;
+    impl System<1> for Stiff {
+        fn rhs(&self, t: f64, y: &State<1>, d: &mut State<1>) {
+            d[0] = -1e8 * (y[0] - t.cos());
+        }
+    }
+    let err = ode::integrate(
+        Stiff,
+        ode::Dp5,
+        Options::default(),
+        0.0,
+        State::<1>::new(1.0),
+        100.0,
+        &[],
+        &Level {
+            specs: vec![],
+            level: 0.0,
+        },
+        &mut (),
+    )
+    .unwrap_err();
+    match err {
+        ode::SolveError::Stalled { t, max, .. } => {
+            assert!(t < 1.0, "detected within the first window: t = {t}");
+            assert_eq!(max, Options::default().max_steps);
+        }
+        other => panic!("expected a stall, got {other}"),
+    }
+}

@@ -70,3 +70,77 @@ fn interior_peak_is_not_missed_by_step_sampling() {
         run.max_speed.v
     );
 }
+
+/// x rises to a peak and falls back inside one step: a sign test at step ends misses an
+/// x_max just below the peak. The peak and crossing times come from scipy
+/// (`tools/reference_extrema.py`).
+#[test]
+fn grazed_x_max_is_found_at_default_and_tight_tolerances() {
+    let data = load_json("reference_extrema.json");
+    let graze = &data["graze"];
+    let cases = graze["cases"].as_array().unwrap();
+    for case in cases {
+        let eps = case["eps"].as_f64().unwrap();
+        let x_max = case["x_max"].as_f64().unwrap();
+        let t_cross = case["t_cross"].as_f64().unwrap();
+        // 1e-3 and 1e-6 at the default tolerance, 1e-9 at rtol 1e-12 (the graze must
+        // exceed what the tolerance resolves).
+        let tolerances: &[(f64, f64)] = if eps < 1e-7 {
+            &[(1e-12, 1e-15)]
+        } else {
+            &[(1e-9, 1e-12), (1e-6, 1e-9), (1e-12, 1e-15)]
+        };
+        for &(rtol, atol) in tolerances {
+            let mut s = Scenario::default();
+            s.input.force = Force::Step {
+                value: graze["force"].as_f64().unwrap(),
+                t0: 0.0,
+            };
+            s.input.beta = graze["beta"].as_f64().unwrap();
+            s.stop.x_max = Some(x_max);
+            s.solver.rtol = rtol;
+            s.solver.atol = atol;
+            let run = s.setup().unwrap().run().unwrap();
+            assert_eq!(
+                run.end.reason,
+                dicycle::sim::EndReason::XMax,
+                "eps {eps}, rtol {rtol}: ended {:?} at {} s",
+                run.end.reason,
+                run.end.t
+            );
+            // The crossing time is ill-conditioned near the peak (dt ~ sqrt(2·eps·x/ẍ)).
+            let tol = 1e3 * rtol.max(1e-12) / eps.sqrt();
+            assert!(
+                (run.end.t - t_cross).abs() < tol,
+                "eps {eps}, rtol {rtol}: t {} vs scipy {t_cross} (tol {tol:e})",
+                run.end.t
+            );
+        }
+    }
+}
+
+/// The controller's peak force is located (dF/dt = 0), so it converges as the tolerance
+/// tightens, to scipy's value (`tools/reference_extrema.py`).
+#[test]
+fn heavy_rider_peak_force_is_located_and_converges() {
+    let data = load_json("reference_extrema.json");
+    let want = data["heavy_rider_max_force"]["max_force"].as_f64().unwrap();
+    let path = format!("{}/scenarios/heavy-rider.toml", env!("CARGO_MANIFEST_DIR"));
+    for (rtol, tol) in [(1e-9, 1e-9), (1e-13, 1e-11)] {
+        let mut s = Scenario::resolve(Some(std::path::Path::new(&path)), &[]).unwrap();
+        s.solver.rtol = rtol;
+        s.solver.atol = rtol * 1e-3;
+        let run = s.setup().unwrap().run().unwrap();
+        let cl = run.closed_loop.unwrap();
+        let e = rel_err(cl.max_force, want);
+        assert!(
+            e < tol,
+            "rtol {rtol}: max force {} vs {want}: {e:e}",
+            cl.max_force
+        );
+        assert!(
+            cl.max_force <= want * (1.0 + 1e-9),
+            "no overshoot of the true peak"
+        );
+    }
+}

@@ -74,3 +74,31 @@ impl Controller {
             .clamp(-self.force_limit, self.force_limit)
     }
 }
+
+impl Controller {
+    /// The unsaturated law on one piece of the reference (ramping or not) in the form
+    /// `a·y + c₀ + c₁t + c₂t²`: the event search isolates its extrema and limits exactly.
+    pub fn raw_linear(&self, ramping: bool) -> (V4, [f64; 3]) {
+        let r = &self.reference;
+        let (k, g) = (&self.k, self.g);
+        let (a, x0, v) = if ramping {
+            ((r.v_target - r.v0).signum() * r.rate, r.x0, r.v0)
+        } else {
+            let (xr, _, _) = r.at(r.ramp_end(), false);
+            (0.0, xr - r.v_target * r.ramp_end(), r.v_target)
+        };
+        let phi_ref = if self.nonlinear {
+            (a / g).atan()
+        } else {
+            a / g
+        };
+        let theta_ref = phi_ref - self.beta;
+        // x_ref = x0 + v·t + ½a·t², v_ref = v + a·t, θ_ref constant.
+        let c = [
+            self.mass * a + k[0] * x0 + k[1] * v + k[2] * theta_ref,
+            k[0] * v + k[1] * a,
+            0.5 * k[0] * a,
+        ];
+        (-k, c)
+    }
+}

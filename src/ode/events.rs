@@ -1,6 +1,7 @@
 //! Event location on dense output, and the driver that ties steps, restarts and events
 //! together.
 
+use super::search::Search;
 use super::solver::{Dense, Solver};
 use super::tableau::Pair;
 use super::{Options, SolveError, State, Stats, System};
@@ -24,11 +25,43 @@ pub struct EventSpec {
     pub terminal: bool,
 }
 
+/// An event function that is linear in the state on a smooth piece:
+/// `g = a·y + b·ẏ + c₀ + c₁·t + c₂·t²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearForm<const N: usize> {
+    pub a: State<N>,
+    pub b: State<N>,
+    pub c: [f64; 3],
+}
+
+impl<const N: usize> LinearForm<N> {
+    /// `g = y[i] + c`.
+    pub fn component(i: usize, c: f64) -> Self {
+        let mut a = State::<N>::zeros();
+        a[i] = 1.0;
+        LinearForm {
+            a,
+            b: State::zeros(),
+            c: [c, 0.0, 0.0],
+        }
+    }
+}
+
 /// Scalar event functions `g_i(t, y, dy/dt)`; roots are located on the dense output.
 pub trait Events<const N: usize> {
     fn specs(&self) -> &[EventSpec];
     fn value(&self, i: usize, t: f64, y: &State<N>, dydt: &State<N>) -> f64;
+    /// `g_i` in linear form on the smooth piece that holds `t`, where it has one. Such an
+    /// event is searched on each step's dense polynomial completely, so a g that crosses
+    /// zero and comes back within one step is found. Any other event is seen where its
+    /// sign differs between the step's ends or [`INTERIOR_SAMPLES`] inside it.
+    fn linear(&self, _i: usize, _t: f64) -> Option<LinearForm<N>> {
+        None
+    }
 }
+
+/// Where, as fractions of a step, an event without a linear form is also sampled.
+pub const INTERIOR_SAMPLES: [f64; 3] = [0.25, 0.5, 0.75];
 
 /// Receives what the driver sees. All methods default to doing nothing.
 pub trait Observer<const N: usize> {
@@ -69,16 +102,6 @@ pub struct Outcome<const N: usize> {
     pub dydt0: State<N>,
     pub stop: Stop,
     pub stats: Stats,
-}
-
-fn crosses(dir: Direction, g0: f64, g1: f64) -> bool {
-    let rising = g0 < 0.0 && g1 >= 0.0;
-    let falling = g0 > 0.0 && g1 <= 0.0;
-    match dir {
-        Direction::Rising => rising,
-        Direction::Falling => falling,
-        Direction::Either => rising || falling,
-    }
 }
 
 /// Brent's method on a bracket `[a, b]` with `g(a)·g(b) ≤ 0`, to the resolution of
@@ -157,6 +180,8 @@ pub fn find_root(
 
 /// Integrates from `(t0, y0)` to `t_end`, restarting at each breakpoint in `(t0, t_end)`
 /// (sorted ascending; others are ignored), locating events and feeding `observer`.
+///
+/// Each accepted step: `(step) ─dense─▶ search every event (search.rs) ─▶ observer`.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<Sys, R, Ev, Obs, const N: usize, const S: usize, const D: usize>(
     mut sys: Sys,
@@ -176,12 +201,19 @@ where
     Obs: Observer<N>,
 {
     let specs = events.specs();
-    assert!(specs.len() <= MAX_EVENTS, "at most {MAX_EVENTS} events");
+    if specs.len() > MAX_EVENTS {
+        return Err(SolveError::TooManyEvents {
+            count: specs.len(),
+            max: MAX_EVENTS,
+        });
+    }
     let ne = specs.len();
     let mut cuts = breakpoints.iter().copied().filter(|&b| b > t0 && b < t_end);
     let mut seg_end = cuts.next().unwrap_or(t_end);
     sys.enter_piece(t0, seg_end);
     let mut solver = Solver::new(sys, pair, opts, t0, y0)?;
+    let mut search = Search::new(events, ne);
+    search.enter_piece(t0, seg_end);
     let mut g_old = [0.0; MAX_EVENTS];
     let refresh = |s: &Solver<Sys, R, N, S, D>, g: &mut [f64; MAX_EVENTS]| {
         for (i, gi) in g.iter_mut().enumerate().take(ne) {
@@ -191,43 +223,26 @@ where
     refresh(&solver, &mut g_old);
     let dydt0 = *solver.f();
     let wants_dense = observer.wants_dense();
+    let mut pace = Pace::new(t0);
     loop {
         solver.step(seg_end)?;
+        pace.check(&solver, t_end, opts.max_steps)?;
         let (t1, y1, f1) = (solver.t(), *solver.y(), *solver.f());
         let mut g_new = [0.0; MAX_EVENTS];
-        let mut hits = [(f64::INFINITY, 0usize); MAX_EVENTS];
-        let mut n_hits = 0;
-        for i in 0..ne {
-            g_new[i] = events.value(i, t1, &y1, &f1);
-            if crosses(specs[i].direction, g_old[i], g_new[i]) {
-                hits[n_hits] = (f64::NAN, i);
-                n_hits += 1;
-            }
+        for (i, g) in g_new.iter_mut().enumerate().take(ne) {
+            *g = events.value(i, t1, &y1, &f1);
         }
-        let mut terminal: Option<(f64, usize)> = None;
-        if n_hits > 0 || wants_dense {
+        if ne > 0 || wants_dense {
             let dense = solver.dense();
-            for hit in hits.iter_mut().take(n_hits) {
-                let i = hit.1;
-                let gt = |t: f64| {
-                    let (y, dy) = dense.eval(t);
-                    events.value(i, t, &y, &dy)
-                };
-                hit.0 = find_root(gt, dense.t0, dense.t1, g_old[i], g_new[i]);
-                if specs[i].terminal && terminal.is_none_or(|(tt, _)| hit.0 < tt) {
-                    terminal = Some((hit.0, i));
-                }
-            }
-            let hits = &mut hits[..n_hits];
-            hits.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            let t_until = terminal.map_or(t1, |(tt, _)| tt);
-            for &(t, i) in hits.iter() {
+            let hits = search.step(&dense, &g_old, &g_new);
+            let t_until = hits.terminal.map_or(t1, |(tt, _)| tt);
+            for &(t, i) in hits.as_slice() {
                 if t <= t_until && !specs[i].terminal {
                     let (y, dy) = dense.eval(t);
                     observer.event(i, t, &y, &dy);
                 }
             }
-            if let Some((tt, i)) = terminal {
+            if let Some((tt, i)) = hits.terminal {
                 let (y, dydt) = dense.eval(tt);
                 observer.step(wants_dense.then_some(&dense), tt, &y);
                 return Ok(Outcome {
@@ -259,8 +274,55 @@ where
             seg_end = cuts.next().unwrap_or(t_end);
             solver.system_mut().enter_piece(start, seg_end);
             solver.restart()?;
+            search.enter_piece(start, seg_end);
             // Event functions may depend on dy/dt, which can jump here.
             refresh(&solver, &mut g_old);
         }
+    }
+}
+
+/// Watches the pace of a solve, so that one whose step size has collapsed fails within
+/// a fraction of a second instead of grinding on to `max_steps`.
+struct Pace {
+    t: f64,
+    steps: u64,
+}
+
+impl Pace {
+    /// Steps between checks.
+    const WINDOW: u64 = 100_000;
+
+    fn new(t0: f64) -> Self {
+        Pace { t: t0, steps: 0 }
+    }
+
+    fn check<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usize>(
+        &mut self,
+        solver: &Solver<Sys, R, N, S, D>,
+        t_end: f64,
+        max_steps: u64,
+    ) -> Result<(), SolveError> {
+        let st = solver.stats();
+        let done = st.steps + st.rejected;
+        if done < self.steps + Self::WINDOW {
+            return Ok(());
+        }
+        let (t, window) = (solver.t(), (done - self.steps) as f64);
+        let pace = (t - self.t) / window;
+        let left = (max_steps.saturating_sub(done)) as f64;
+        // At this pace the cap comes long before t_end (with a margin of 4 for a pace
+        // that picks up again).
+        let needed = (t_end - t) / pace;
+        if needed.is_nan() || needed > 4.0 * left {
+            return Err(SolveError::Stalled {
+                t,
+                h: pace,
+                needed: if needed.is_finite() { needed } else { f64::MAX },
+                max: max_steps,
+            });
+        }
+        self.t = t;
+        self.steps = done;
+        Ok(())
     }
 }

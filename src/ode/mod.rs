@@ -11,13 +11,17 @@
 //! allocate.
 
 mod events;
+mod poly;
+mod search;
 mod solver;
 mod tableau;
 mod tableau_data;
 
 pub use events::{
-    Direction, EventSpec, Events, MAX_EVENTS, Observer, Outcome, Stop, find_root, integrate,
+    Direction, EventSpec, Events, INTERIOR_SAMPLES, LinearForm, MAX_EVENTS, Observer, Outcome,
+    Stop, find_root, integrate,
 };
+pub use poly::{MAX_DEGREE, Poly, Roots};
 pub use solver::{Dense, Solver};
 pub use tableau::{Dop853, Dp5, Pair, Tableau};
 
@@ -107,6 +111,17 @@ pub enum SolveError {
     NonFinite { t: f64 },
     #[error("gave up after {max} steps at t = {t} s")]
     TooManySteps { t: f64, max: u64 },
+    #[error(
+        "the solver stalled at t = {t} s: it advances about {h:e} s a step, so reaching the end would take about {needed:.1e} more steps (limit {max}); the problem is stiff or singular there, or the tolerance is too tight"
+    )]
+    Stalled {
+        t: f64,
+        h: f64,
+        needed: f64,
+        max: u64,
+    },
+    #[error("{count} event functions, at most {max} are supported")]
+    TooManyEvents { count: usize, max: usize },
     #[error("solver option {what} = {value} is out of range (must be positive and finite)")]
     InvalidOption { what: &'static str, value: f64 },
 }

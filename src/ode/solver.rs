@@ -6,6 +6,7 @@
 // Index loops mirror the tableau formulas (a[s][j]·k[j]).
 #![allow(clippy::needless_range_loop)]
 
+use super::poly::Poly;
 use super::tableau::Pair;
 use super::{Options, SolveError, State, Stats, System};
 use std::marker::PhantomData;
@@ -361,6 +362,50 @@ pub struct Dense<'a, const N: usize, const S: usize, const D: usize> {
 }
 
 impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// `a·y(s) + b·ẏ(s)` over the step as a polynomial in `s = (t − t0)/h`.
+    pub fn poly(&self, a: &State<N>, b: &State<N>) -> Poly {
+        let mut p = Poly::zero();
+        p.deg = D;
+        p.c[0] = a.dot(self.y0);
+        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
+            let (ak, bk) = (self.h * a.dot(ki), b.dot(ki));
+            if ak == 0.0 && bk == 0.0 {
+                continue;
+            }
+            for (j, &pij) in pi.iter().enumerate() {
+                p.c[j + 1] += ak * pij;
+                p.c[j] += (j + 1) as f64 * bk * pij;
+            }
+        }
+        p
+    }
+
+    /// Per state component, bounds on how far `y` and `ẏ` can move from their values at
+    /// the step's start: `|a·y(s) + b·ẏ(s) − (a·y(0) + b·ẏ(0))| ≤ |a|·ky + |b|·kdy` for
+    /// `s ∈ [0, 1]`. The cheap test that lets most steps skip root isolation.
+    pub fn variation_bounds(&self) -> (State<N>, State<N>) {
+        let (mut ky, mut kdy) = (State::<N>::zeros(), State::<N>::zeros());
+        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
+            let (mut wy, mut wdy) = (0.0, 0.0);
+            for (j, &pij) in pi.iter().enumerate() {
+                wy += pij.abs();
+                if j > 0 {
+                    wdy += (j + 1) as f64 * pij.abs();
+                }
+            }
+            if wy != 0.0 {
+                let ak = ki.abs();
+                ky.axpy(self.h * wy, &ak, 1.0);
+                kdy.axpy(wdy, &ak, 1.0);
+            }
+        }
+        (ky, kdy)
+    }
+
     /// State and its time derivative at `t`.
     pub fn eval(&self, t: f64) -> (State<N>, State<N>) {
         let s = (t - self.t0) / self.h;

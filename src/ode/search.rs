@@ -1,0 +1,240 @@
+//! The roots of every event function on one accepted step.
+//!
+//! `(dense output, g at the step ends) ─▶ Hits (every root, and the first terminal one)`
+//!
+//! A sign test at the step ends misses a g that crosses zero and comes back within the
+//! step (x grazing x_max, two ẍ = 0 roots close together). An event with a
+//! [`LinearForm`] is a polynomial on the step's dense output, so its roots are isolated
+//! there completely; a cheap bound skips the isolation on the steps where g cannot reach
+//! zero, which is almost all of them.
+
+use super::events::{Direction, EventSpec, Events, INTERIOR_SAMPLES, LinearForm, MAX_EVENTS};
+use super::find_root;
+use super::poly::MAX_DEGREE;
+use super::solver::Dense;
+
+/// Roots an event can contribute per step (every root of a step polynomial).
+const MAX_HITS: usize = MAX_EVENTS * MAX_DEGREE;
+
+pub struct Hits {
+    at: [(f64, usize); MAX_HITS],
+    len: usize,
+    /// The earliest root of a terminal event, and which event.
+    pub terminal: Option<(f64, usize)>,
+}
+
+impl Hits {
+    fn push(&mut self, t: f64, i: usize, spec: &EventSpec) {
+        if self.len < MAX_HITS {
+            self.at[self.len] = (t, i);
+            self.len += 1;
+        }
+        if spec.terminal && self.terminal.is_none_or(|(tt, _)| t < tt) {
+            self.terminal = Some((t, i));
+        }
+    }
+
+    /// Every root found, in time order.
+    pub fn as_slice(&self) -> &[(f64, usize)] {
+        &self.at[..self.len]
+    }
+}
+
+pub struct Search<'e, Ev: ?Sized, const N: usize> {
+    events: &'e Ev,
+    n: usize,
+    forms: [Option<LinearForm<N>>; MAX_EVENTS],
+}
+
+/// Whether a root with g of sign `before` just ahead of it counts for `dir`.
+fn fires(dir: Direction, before: f64) -> bool {
+    match dir {
+        Direction::Rising => before < 0.0,
+        Direction::Falling => before > 0.0,
+        Direction::Either => before != 0.0,
+    }
+}
+
+fn crosses(dir: Direction, g0: f64, g1: f64) -> bool {
+    let rising = g0 < 0.0 && g1 >= 0.0;
+    let falling = g0 > 0.0 && g1 <= 0.0;
+    match dir {
+        Direction::Rising => rising,
+        Direction::Falling => falling,
+        Direction::Either => rising || falling,
+    }
+}
+
+/// `c₀ + c₁t + c₂t²` with `t = t0 + h·s`, as coefficients in s.
+fn time_poly(c: &[f64; 3], t0: f64, h: f64) -> [f64; 3] {
+    [
+        c[0] + t0 * (c[1] + c[2] * t0),
+        h * (c[1] + 2.0 * c[2] * t0),
+        c[2] * h * h,
+    ]
+}
+
+impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
+    pub fn new(events: &'e Ev, n: usize) -> Self {
+        Search {
+            events,
+            n,
+            forms: [None; MAX_EVENTS],
+        }
+    }
+
+    /// The right-hand side is smooth on `[t_start, t_end]`: read each event's form there.
+    pub fn enter_piece(&mut self, t_start: f64, t_end: f64) {
+        let mid = 0.5 * (t_start + t_end);
+        for i in 0..self.n {
+            self.forms[i] = self.events.linear(i, mid);
+        }
+    }
+
+    pub fn step<const S: usize, const D: usize>(
+        &self,
+        dense: &Dense<'_, N, S, D>,
+        g_old: &[f64; MAX_EVENTS],
+        g_new: &[f64; MAX_EVENTS],
+    ) -> Hits {
+        let mut hits = Hits {
+            at: [(f64::INFINITY, 0); MAX_HITS],
+            len: 0,
+            terminal: None,
+        };
+        let specs = self.events.specs();
+        let mut bounds = None;
+        for i in 0..self.n {
+            let spec = &specs[i];
+            let ends_cross = crosses(spec.direction, g_old[i], g_new[i]);
+            let found = match &self.forms[i] {
+                Some(form) => {
+                    let (ky, kdy) = bounds.get_or_insert_with(|| dense.variation_bounds());
+                    let tp = time_poly(&form.c, dense.t0, dense.h());
+                    let reach =
+                        form.a.abs().dot(ky) + form.b.abs().dot(kdy) + tp[1].abs() + tp[2].abs();
+                    // g cannot reach zero on this step.
+                    if !ends_cross && g_old[i].abs() > reach {
+                        continue;
+                    }
+                    self.polynomial(i, spec, form, &tp, dense, g_old[i], &mut hits)
+                }
+                None => self.sampled(i, spec, dense, g_old[i], g_new[i], &mut hits),
+            };
+            if !found && ends_cross {
+                // Rounding between the polynomial and g at the step end: the end signs win.
+                let t = self.root(i, dense, dense.t0, dense.t1, g_old[i], g_new[i]);
+                hits.push(t, i, spec);
+            }
+        }
+        let n = hits.len;
+        hits.at[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        hits
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn polynomial<const S: usize, const D: usize>(
+        &self,
+        i: usize,
+        spec: &EventSpec,
+        form: &LinearForm<N>,
+        tp: &[f64; 3],
+        dense: &Dense<'_, N, S, D>,
+        g0: f64,
+        hits: &mut Hits,
+    ) -> bool {
+        let mut p = dense.poly(&form.a, &form.b);
+        p.deg = p.deg.max(2);
+        p.c[1] += tp[1];
+        p.c[2] += tp[2];
+        // The polynomial starts where the last step left g, so a root the last step
+        // reported at its end is not found again.
+        p.c[0] = g0;
+        let roots = p.roots(0.0, 1.0);
+        let (t0, h) = (dense.t0, dense.h());
+        let mut found = false;
+        let mut prev = 0.0;
+        for &r in roots.as_slice() {
+            if r <= 0.0 {
+                continue;
+            }
+            let before = p.eval(0.5 * (prev + r));
+            prev = r;
+            if fires(spec.direction, before) {
+                hits.push((t0 + r * h).min(dense.t1), i, spec);
+                found = true;
+                if spec.terminal {
+                    break;
+                }
+            }
+        }
+        found
+    }
+
+    /// An event without a linear form: sign changes between the step's ends and
+    /// [`INTERIOR_SAMPLES`], each refined on the dense output.
+    fn sampled<const S: usize, const D: usize>(
+        &self,
+        i: usize,
+        spec: &EventSpec,
+        dense: &Dense<'_, N, S, D>,
+        g0: f64,
+        g1: f64,
+        hits: &mut Hits,
+    ) -> bool {
+        let (t0, h) = (dense.t0, dense.h());
+        let (mut ta, mut ga) = (t0, g0);
+        let mut found = false;
+        for k in 0..=INTERIOR_SAMPLES.len() {
+            let (tb, gb) = match INTERIOR_SAMPLES.get(k) {
+                Some(&s) => {
+                    let t = t0 + s * h;
+                    let (y, dy) = dense.eval(t);
+                    (t, self.events.value(i, t, &y, &dy))
+                }
+                None => (dense.t1, g1),
+            };
+            if crosses(spec.direction, ga, gb) {
+                hits.push(self.root(i, dense, ta, tb, ga, gb), i, spec);
+                found = true;
+                if spec.terminal {
+                    break;
+                }
+            }
+            (ta, ga) = (tb, gb);
+        }
+        found
+    }
+
+    fn root<const S: usize, const D: usize>(
+        &self,
+        i: usize,
+        dense: &Dense<'_, N, S, D>,
+        a: f64,
+        b: f64,
+        ga: f64,
+        gb: f64,
+    ) -> f64 {
+        let g = |t: f64| {
+            let (y, dy) = dense.eval(t);
+            self.events.value(i, t, &y, &dy)
+        };
+        find_root(g, a, b, ga, gb)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn time_poly_matches_the_polynomial_in_t() {
+        let c = [0.3, -1.2, 0.7];
+        let (t0, h) = (2.5, 0.125);
+        let tp = super::time_poly(&c, t0, h);
+        for s in [0.0, 0.3, 1.0] {
+            let t: f64 = t0 + h * s;
+            let want = c[0] + c[1] * t + c[2] * t * t;
+            let got = tp[0] + tp[1] * s + tp[2] * s * s;
+            assert!((got - want).abs() < 1e-14, "{got} vs {want}");
+        }
+    }
+}
