@@ -281,9 +281,7 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                 return Err(Failure::Input("--samples = 0: must be at least 1".into()));
             }
             let scenario = control_scenario(&common, &[("control.design_vehicle", "{}")])?;
-            if let Some(dir) = &out {
-                prepare_dir(dir)?;
-            }
+            let _lock = out.as_deref().map(prepare_dir).transpose()?;
             let (summary, rows) = cs::robustness(&scenario, samples, seed);
             let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
             if let Some(dir) = &out {
@@ -350,13 +348,14 @@ fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
     Ok(Study::load(path, &sets)?)
 }
 
-fn prepare_dir(dir: &Path) -> Result<(), Failure> {
-    output::prepare_out_dir(dir).map_err(Failure::Input)
+/// Creates and locks `--out DIR` for this run (bad input if it cannot be written).
+fn prepare_dir(dir: &Path) -> Result<output::files::OutLock, Failure> {
+    output::prepare_out_dir(dir).map_err(Failure::Input)?;
+    output::files::lock_out_dir(dir).map_err(Failure::Input)
 }
 
 fn write(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text)
-        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", path.display())))
+    output::files::write_file(path, text.as_bytes()).map_err(Failure::Run)
 }
 
 fn main_inner(cli: Cli) -> Result<(), Failure> {
@@ -391,9 +390,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 ("control.target_speed", &target_speed),
             ];
             let scenario = resolve(&common, &flags)?;
-            if let Some(dir) = &out {
-                prepare_dir(dir)?;
-            }
+            let _lock = out.as_deref().map(prepare_dir).transpose()?;
             if let Some(file) = &animate {
                 output::check_out_file("animate", file).map_err(Failure::Input)?;
             }
@@ -409,10 +406,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             };
             let json = output::run_json(&scenario, &run);
             if let Some(samples) = &samples {
-                // Poses once, for poses.csv and the player alike.
-                let poses = setup.poses(samples);
+                // Poses in memory only for the player; poses.csv streams them.
+                let poses = animate.as_ref().and_then(|_| setup.poses(samples));
                 if let Some(dir) = &out {
-                    let tree = setup.multibody.as_deref().zip(poses.as_deref());
+                    let tree = setup.multibody.as_deref().map(|t| (t, poses.as_deref()));
                     output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
                         .map_err(Failure::Run)?;
                 }
@@ -439,6 +436,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             format,
         } => {
             let study = load_study(&study, &sets)?;
+            let _lock = out.as_deref().map(prepare_dir).transpose()?;
             let progress = std::io::stderr().is_terminal();
             let opts = sweep::Options {
                 out: out.as_deref(),
@@ -559,12 +557,31 @@ fn main() -> ExitCode {
     match main_inner(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
+            eprintln!("error: {}", one_line(&msg));
             ExitCode::from(2)
         }
         Err(Failure::Run(msg)) => {
-            eprintln!("error: {msg}");
+            eprintln!("error: {}", one_line(&msg));
             ExitCode::from(1)
         }
     }
+}
+
+/// Messages are one line of at most 1,000 characters: control characters that a value
+/// brought in are shown escaped, and a huge echoed value is cut.
+fn one_line(msg: &str) -> String {
+    let mut s = String::with_capacity(msg.len().min(1100));
+    for c in msg.chars() {
+        if s.len() >= 1000 {
+            s.push_str("...");
+            break;
+        }
+        match c {
+            '\n' => s.push_str("\\n"),
+            '\r' => s.push_str("\\r"),
+            c if c.is_control() && c != '\t' => s.extend(c.escape_unicode()),
+            c => s.push(c),
+        }
+    }
+    s
 }

@@ -245,13 +245,72 @@ impl ScenarioError {
     }
 }
 
+/// The largest input file dicycle reads [bytes]: the bundled files are a few KiB; a
+/// 10,000-body component file is about 2 MiB.
+pub const MAX_INPUT_FILE: u64 = 16 << 20;
+/// The most trajectory samples a run may ask for (`stop.t_end / output.dt`): 48 MB of
+/// samples in memory; trajectory.csv and poses.csv are streamed to disk.
+pub const MAX_SAMPLES: f64 = 1e6;
+/// The most parts of a dotted `--set` key: the TOML parser's nesting limit for files.
+pub const MAX_KEY_DEPTH: usize = 80;
+/// The longest `--set` key [bytes].
+pub const MAX_KEY_LEN: usize = 1024;
+
+/// At most `n` characters of `text` for a message, marked when cut.
+pub fn shorten(text: &str, n: usize) -> String {
+    match text.char_indices().nth(n) {
+        Some((i, _)) => format!("{}...", &text[..i]),
+        None => text.to_string(),
+    }
+}
+
+/// Reads an input file: a regular file of at most [`MAX_INPUT_FILE`] bytes. Errors name
+/// `key` (the key or flag that named the file) and the path.
+pub fn read_text(path: &Path, key: &str) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let bad = |msg: String| ScenarioError::Field {
+        key: key.into(),
+        msg: format!("{:?}: {msg}", path.display().to_string()),
+    };
+    if path.as_os_str().is_empty() {
+        return Err(ScenarioError::Field {
+            key: key.into(),
+            msg: "empty: expected the path of a file".into(),
+        });
+    }
+    let file = std::fs::File::open(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let meta = file
+        .metadata()
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(bad(
+            "not a regular file (a directory, device or pipe); give a file".into(),
+        ));
+    }
+    let too_big = |len: u64| {
+        bad(format!(
+            "{len} bytes or more; input files are at most {MAX_INPUT_FILE} bytes (16 MiB)"
+        ))
+    };
+    if meta.len() > MAX_INPUT_FILE {
+        return Err(too_big(meta.len()));
+    }
+    // The file may grow while it is read: read one byte past the limit at most.
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_INPUT_FILE + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > MAX_INPUT_FILE {
+        return Err(too_big(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
+}
+
 /// Reads a TOML file into a table, with a one-line error naming the file and position.
-pub fn read_table(path: &Path) -> Result<toml::Table, ScenarioError> {
+/// `key` names what gave the path (`--scenario`, `scenario_file`, the study file).
+pub fn read_table(path: &Path, key: &str) -> Result<toml::Table, ScenarioError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-        path: name.clone(),
-        msg: e.to_string(),
-    })?;
+    let text = read_text(path, key)?;
     parse_table(&text, &name)
 }
 
@@ -299,6 +358,16 @@ pub fn set_key(
     key: &str,
     value: toml::Value,
 ) -> Result<(), ScenarioError> {
+    let depth = key.split('.').count();
+    if depth > MAX_KEY_DEPTH || key.len() > MAX_KEY_LEN {
+        return Err(ScenarioError::Field {
+            key: shorten(key, 60),
+            msg: format!(
+                "a key of {depth} parts and {} bytes; keys have at most {MAX_KEY_DEPTH} parts and {MAX_KEY_LEN} bytes",
+                key.len()
+            ),
+        });
+    }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(ScenarioError::Field {
@@ -366,7 +435,7 @@ impl Scenario {
     ) -> Result<Scenario, ScenarioError> {
         let table = match file {
             Some(p) => {
-                let mut t = read_table(p)?;
+                let mut t = read_table(p, "--scenario")?;
                 rebase_components(&mut t, p.parent().unwrap_or(Path::new(".")));
                 t
             }
@@ -582,11 +651,15 @@ impl Scenario {
             });
         }
         let dt = self.output.dt;
-        if !(dt.is_finite() && dt > 0.0 && t_end / dt <= 1e7) {
+        // A hair over the cap for the rounding of t_end / dt (0.8 / 8e-7).
+        if !(dt.is_finite() && dt > 0.0 && t_end / dt <= MAX_SAMPLES * (1.0 + 1e-12)) {
             return Err(ScenarioError::range(
                 "output.dt",
                 dt,
-                format!("positive with at most 1e7 samples over stop.t_end = {t_end} s"),
+                format!(
+                    "positive with at most {MAX_SAMPLES:e} samples over stop.t_end = {t_end} s (output.dt >= {:.4e} s)",
+                    t_end / MAX_SAMPLES
+                ),
             ));
         }
         Ok(())
@@ -772,13 +845,7 @@ pub fn load_components(path: Option<&str>) -> Result<Arc<ComponentFile>, Scenari
             multibody::file::SEED_TRANSPORTER,
             multibody::file::SEED_TRANSPORTER_NAME,
         )?,
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
-                path: p.into(),
-                msg: e.to_string(),
-            })?;
-            ComponentFile::parse(&text, p)?
-        }
+        Some(p) => ComponentFile::parse(&read_text(Path::new(p), "components")?, p)?,
     };
     let file = Arc::new(file);
     cache

@@ -88,15 +88,23 @@ impl Dim {
     }
 }
 
+/// The longest quantity text accepted, in bytes: the longest exact decimal of a double
+/// with a unit fits easily; anything longer is a mistake, and echoing it would flood the
+/// message.
+pub const MAX_QUANTITY_LEN: usize = 256;
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "{text:?} is not a valid {kind}: expected a number in {si} or with a unit, such as {example}"
+    "{text:?} is not a valid {kind}: expected a number in {si} or with a unit, such as {example}{too_long}"
 )]
 pub struct UnitError {
+    /// The text as given, shortened to its first 40 characters when it is over the limit.
     pub text: String,
     pub kind: &'static str,
     pub si: &'static str,
     pub example: &'static str,
+    /// Empty, or why the text is too long.
+    pub too_long: String,
 }
 
 fn kind_name(d: Dim) -> &'static str {
@@ -115,37 +123,45 @@ fn kind_name(d: Dim) -> &'static str {
     }
 }
 
-/// Parses `"5deg"`, `"5 deg"`, `"20 km/h"`, `"0.24"` into SI.
+/// Parses `"5deg"`, `"5 deg"`, `"20 km/h"`, `"0.24"` into SI. Linear in the length of
+/// `text`, which is at most [`MAX_QUANTITY_LEN`] bytes.
 pub fn parse(text: &str, dim: Dim) -> Result<f64, UnitError> {
-    let err = || UnitError {
-        text: text.to_string(),
+    let err = |too_long: String| UnitError {
+        text: if too_long.is_empty() {
+            text.to_string()
+        } else {
+            format!("{}...", text.chars().take(40).collect::<String>())
+        },
         kind: kind_name(dim),
         si: dim.si_unit(),
         example: dim.example(),
+        too_long,
     };
+    if text.len() > MAX_QUANTITY_LEN {
+        return Err(err(format!(
+            " (the text is {} bytes long; at most {MAX_QUANTITY_LEN})",
+            text.len()
+        )));
+    }
     let compact: String = text
         .chars()
         .filter(|c| !c.is_whitespace())
         .collect::<String>()
         .to_lowercase();
-    // The number is the longest prefix that parses; the rest is the unit.
-    let split = compact
-        .char_indices()
-        .map(|(i, _)| i)
-        .chain(std::iter::once(compact.len()))
-        .rev()
-        .find(|&i| i > 0 && compact[..i].parse::<f64>().is_ok())
-        .ok_or_else(err)?;
-    let value: f64 = compact[..split].parse().map_err(|_| err())?;
-    let unit = &compact[split..];
-    if unit.is_empty() {
-        return Ok(value);
+    // A bare number, or a number followed by one of the units. Shorter units first:
+    // the number is the longest prefix that parses (`5ms` is 5 ms, not 5m s).
+    if let Ok(v) = compact.parse::<f64>() {
+        return Ok(v);
     }
-    dim.units()
-        .iter()
-        .find(|(u, _)| *u == unit)
-        .map(|(_, f)| f(value))
-        .ok_or_else(err)
+    let mut units: Vec<&(&str, Convert)> = dim.units().iter().collect();
+    units.sort_by_key(|(u, _)| u.len());
+    units
+        .into_iter()
+        .find_map(|(u, f)| {
+            let number = compact.strip_suffix(u).filter(|n| !n.is_empty())?;
+            number.parse::<f64>().ok().map(f)
+        })
+        .ok_or_else(|| err(String::new()))
 }
 
 struct QuantityVisitor(Dim);

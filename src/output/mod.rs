@@ -9,6 +9,7 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 
 pub mod animate;
+pub mod files;
 pub mod multibody;
 pub mod plot;
 
@@ -167,17 +168,22 @@ pub const TRAJECTORY_HEADER: &str = "t [s],x [m],xdot [m/s],theta [rad],thetadot
 
 /// The sampled trajectory written by `simulate --out`.
 pub fn trajectory_csv(samples: &[Sample]) -> String {
-    let mut s = String::with_capacity(64 * samples.len() + 80);
-    s.push_str(TRAJECTORY_HEADER);
-    s.push('\n');
+    let mut s = Vec::with_capacity(64 * samples.len() + 80);
+    write_trajectory(&mut s, samples).expect("writing to memory");
+    String::from_utf8(s).expect("ASCII")
+}
+
+/// [`trajectory_csv`], streamed to `w` row by row.
+pub fn write_trajectory(w: &mut impl std::io::Write, samples: &[Sample]) -> std::io::Result<()> {
+    writeln!(w, "{TRAJECTORY_HEADER}")?;
     for p in samples {
-        let _ = writeln!(
-            s,
+        writeln!(
+            w,
             "{},{},{},{},{},{}",
             p.t, p.y[0], p.y[1], p.y[2], p.y[3], p.force
-        );
+        )?;
     }
-    s
+    Ok(())
 }
 
 /// `dicycle linearize --format json`.
@@ -368,7 +374,8 @@ pub fn optimize_table(name: &str, v: &Value) -> String {
     s
 }
 
-/// Creates `--out DIR`, refusing an existing file there. The message names the flag.
+/// Creates `--out DIR`, refusing an existing file there, and removes the links that
+/// stand where dicycle writes ([`files::clear_links`]). The message names the flag.
 pub fn prepare_out_dir(dir: &std::path::Path) -> Result<(), String> {
     if dir.exists() && !dir.is_dir() {
         return Err(format!(
@@ -377,12 +384,14 @@ pub fn prepare_out_dir(dir: &std::path::Path) -> Result<(), String> {
         ));
     }
     std::fs::create_dir_all(dir)
-        .map_err(|e| format!("--out {}: cannot create directory: {e}", dir.display()))
+        .map_err(|e| format!("--out {}: cannot create directory: {e}", dir.display()))?;
+    files::clear_links(dir)
 }
 
 /// `simulate --out DIR`: trajectory.csv, scenario.toml and summary.json (`json`, the
 /// run's [`run_json`]); with `plot`, plot.svg and plot.png; for the multibody model,
-/// poses.csv and bodies.json. Returns the file names written.
+/// poses.csv and bodies.json, from `poses` when they were computed already, else
+/// streamed one sample at a time. Returns the file names written.
 pub fn write_run_dir(
     dir: &std::path::Path,
     scenario: &Scenario,
@@ -391,16 +400,15 @@ pub fn write_run_dir(
     json: &Value,
     multibody: Option<(
         &crate::model::multibody::Model,
-        &[crate::model::multibody::PoseRow],
+        Option<&[crate::model::multibody::PoseRow]>,
     )>,
     plot: bool,
 ) -> Result<Vec<&'static str>, String> {
-    let write = |name: &str, text: &str| {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
-    };
+    let write = |name: &str, text: &str| files::write_file(&dir.join(name), text.as_bytes());
     let mut files = vec!["trajectory.csv", "scenario.toml", "summary.json"];
-    write("trajectory.csv", &trajectory_csv(samples))?;
+    let mut t = files::Staged::new(&dir.join("trajectory.csv"))?;
+    write_trajectory(&mut t.w, samples).map_err(|e| t.fail(e))?;
+    t.commit()?;
     write("scenario.toml", &scenario.to_toml()?)?;
     write("summary.json", &format!("{json:#}\n"))?;
     if plot {
@@ -413,7 +421,9 @@ pub fn write_run_dir(
         files.extend(["plot.svg", "plot.png"]);
     }
     if let Some((tree, rows)) = multibody {
-        write("poses.csv", &multibody::poses_csv(tree, rows))?;
+        let mut p = files::Staged::new(&dir.join("poses.csv"))?;
+        multibody::write_poses(&mut p.w, tree, samples, rows).map_err(|e| p.fail(e))?;
+        p.commit()?;
         write(
             "bodies.json",
             &format!("{:#}\n", multibody::bodies_json(tree)),

@@ -3,9 +3,11 @@
 
 use super::fmt_num;
 use crate::model::multibody::spatial::V3;
-use crate::model::multibody::{Model, PoseRow, file::Shape};
+use crate::model::multibody::{Model, Pose, PoseRow, Reduced, file::Shape};
+use crate::sim::Sample;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
+use std::io::Write;
 
 fn m3(m: &nalgebra::Matrix3<f64>) -> Value {
     (0..3)
@@ -197,24 +199,64 @@ pub fn bodies_json(model: &Model) -> Value {
 
 /// `poses.csv`: per sample, every body's position [m] and unit quaternion (w, x, y, z).
 pub fn poses_csv(model: &Model, rows: &[PoseRow]) -> String {
-    let mut s = String::from("t [s]");
+    let mut s = Vec::new();
+    write_pose_header(&mut s, model).expect("writing to memory");
+    for (t, poses) in rows {
+        write_pose_row(&mut s, *t, poses).expect("writing to memory");
+    }
+    String::from_utf8(s).expect("UTF-8")
+}
+
+/// [`poses_csv`] streamed to `w`: from `rows` when given, else each sample's poses are
+/// computed as it is written, so that memory does not grow with the samples.
+pub fn write_poses(
+    w: &mut impl Write,
+    model: &Model,
+    samples: &[Sample],
+    rows: Option<&[PoseRow]>,
+) -> std::io::Result<()> {
+    write_pose_header(w, model)?;
+    match rows {
+        Some(rows) => {
+            for (t, poses) in rows {
+                write_pose_row(w, *t, poses)?;
+            }
+        }
+        None => {
+            let reduced = Reduced::new(model);
+            let mut poses = Vec::with_capacity(model.bodies.len());
+            for s in samples {
+                poses.clear();
+                reduced.poses(&s.y, &mut poses);
+                write_pose_row(w, s.t, &poses)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn write_pose_header(w: &mut impl Write, model: &Model) -> std::io::Result<()> {
+    write!(w, "t [s]")?;
     for b in &model.bodies {
         for c in [
             "x [m]", "y [m]", "z [m]", "qw [1]", "qx [1]", "qy [1]", "qz [1]",
         ] {
-            let _ = write!(s, ",{}.{}", b.name, c);
+            write!(w, ",{}.{}", b.name, c)?;
         }
     }
-    s.push('\n');
-    for (t, poses) in rows {
-        s.push_str(&fmt_num(*t));
-        for (p, q) in poses {
-            for v in [p.x, p.y, p.z, q[0], q[1], q[2], q[3]] {
-                s.push(',');
-                s.push_str(&fmt_num(v));
-            }
+    writeln!(w)
+}
+
+fn write_pose_row(w: &mut impl Write, t: f64, poses: &[Pose]) -> std::io::Result<()> {
+    // One buffered write per row: the rows are many.
+    let mut line = String::with_capacity(24 * (1 + 7 * poses.len()));
+    line.push_str(&fmt_num(t));
+    for (p, q) in poses {
+        for v in [p.x, p.y, p.z, q[0], q[1], q[2], q[3]] {
+            line.push(',');
+            line.push_str(&fmt_num(v));
         }
-        s.push('\n');
     }
-    s
+    line.push('\n');
+    w.write_all(line.as_bytes())
 }

@@ -100,6 +100,7 @@ pub const STEPS: &[&str] = &[
 /// called before each step (0-based, of [`STEPS`]).
 pub fn report(out: &Path, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<Section>, Failure> {
     output::prepare_out_dir(out).map_err(Failure::Input)?;
+    let _lock = output::files::lock_out_dir(out).map_err(Failure::Input)?;
     type Step = fn(&Path) -> Result<Section, Failure>;
     let steps: [Step; 9] = [
         simulink_runs,
@@ -118,9 +119,7 @@ pub fn report(out: &Path, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<S
         sections.push(step(out)?);
     }
     let page = html::page(&sections);
-    let path = out.join("index.html");
-    std::fs::write(&path, page)
-        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", path.display())))?;
+    output::files::write_file(&out.join("index.html"), page.as_bytes()).map_err(Failure::Run)?;
     Ok(sections)
 }
 
@@ -274,7 +273,8 @@ fn study(path: &str) -> Result<Study, Failure> {
 
 fn subdir(out: &Path, id: &str) -> Result<std::path::PathBuf, Failure> {
     let dir = out.join(id);
-    output::prepare_out_dir(&dir).map_err(Failure::Run)?;
+    // A file or a link named like the folder is bad input, as for --out itself.
+    output::files::sub_dir(&dir).map_err(Failure::Input)?;
     Ok(dir)
 }
 
@@ -294,7 +294,7 @@ fn simulate(
         .map_err(|e| Failure::Run(format!("{path}: simulation failed: {e}")))?;
     let json = output::run_json(&s, &run);
     let poses = setup.poses(&samples);
-    let tree = setup.multibody.as_deref().zip(poses.as_deref());
+    let tree = setup.multibody.as_deref().map(|t| (t, poses.as_deref()));
     output::write_run_dir(&dir, &s, &run, &samples, &json, tree, true).map_err(Failure::Run)?;
     let fragment = player.then(|| {
         let scene = animate::Scene::of(&setup, &s, &samples, poses);
@@ -317,9 +317,8 @@ fn run_sweep(out: &Path, path: &str) -> Result<(Study, Json, Csv, Vec<String>), 
         progress: false,
     };
     let summary = sweep::sweep(&st, &opts)?;
-    let json_path = dir.join("summary.json");
-    std::fs::write(&json_path, format!("{:#}\n", summary.to_json()))
-        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", json_path.display())))?;
+    let json = format!("{:#}\n", summary.to_json());
+    output::files::write_file(&dir.join("summary.json"), json.as_bytes()).map_err(Failure::Run)?;
     let files = figures::sweep_figures(&st, &dir)?;
     let figs = files
         .into_iter()
@@ -721,9 +720,8 @@ fn optimum(out: &Path) -> Result<Section, Failure> {
     let st = study(path)?;
     let opt = optimize::optimize(&st, &optimize::Settings::default())?;
     let dir = subdir(out, "optimize")?;
-    let file = dir.join("summary.json");
-    std::fs::write(&file, format!("{:#}\n", opt.to_json(&st)))
-        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", file.display())))?;
+    let json = format!("{:#}\n", opt.to_json(&st));
+    output::files::write_file(&dir.join("summary.json"), json.as_bytes()).map_err(Failure::Run)?;
     let j = Json::load(out, "optimize/summary.json")?;
     let row = |label: &str, seed_says: &str, at: &str| -> Result<Vec<Cell>, Failure> {
         Ok(vec![

@@ -12,6 +12,7 @@ pub mod classify;
 pub mod grid;
 pub mod optimize;
 pub mod param;
+pub mod resume;
 pub mod select;
 pub mod sweep;
 
@@ -140,7 +141,7 @@ impl Study {
     /// Reads a study file; `sets` apply to the study's own keys (`max_variants=…`) or,
     /// for any other key, to its base scenario (`model=…`, `solver.rtol=…`).
     pub fn load(path: &Path, sets: &[(String, String)]) -> Result<Study, StudyError> {
-        let table = scenario::read_table(path)?;
+        let table = scenario::read_table(path, "study file")?;
         Study::from_table(table, path.parent().unwrap_or(Path::new(".")), sets)
     }
 
@@ -161,8 +162,14 @@ impl Study {
     ) -> Result<Study, StudyError> {
         let mut base = match table.remove("scenario_file") {
             Some(toml::Value::String(p)) => {
+                if p.is_empty() {
+                    return Err(bad(
+                        "scenario_file",
+                        "empty: expected the path of a scenario file (relative to the study file)",
+                    ));
+                }
                 let path = dir.join(p);
-                let mut t = scenario::read_table(&path)?;
+                let mut t = scenario::read_table(&path, "scenario_file")?;
                 scenario::rebase_components(&mut t, path.parent().unwrap_or(dir));
                 t
             }

@@ -8,13 +8,11 @@
 
 use super::classify::{self, Boundary, Indicator};
 use super::select::Metric;
-use super::{Study, Target, zoom_axis};
+use super::{Study, Target, resume, zoom_axis};
 use crate::sim::StopRule;
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
-use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Rows per parallel chunk: large enough to keep both cores busy, small enough that a
@@ -29,10 +27,6 @@ pub enum SweepError {
     /// Failure while running (I/O): exit status 1.
     #[error("{0}")]
     Io(String),
-}
-
-fn io(path: &Path, e: impl std::fmt::Display) -> SweepError {
-    SweepError::Io(format!("{}: {e}", path.display()))
 }
 
 pub struct Options<'a> {
@@ -239,44 +233,12 @@ impl Tally<'_> {
     }
 }
 
-/// Reads the complete rows of an interrupted CSV, truncating a partial last line.
-fn resume_rows(path: &Path, cols: &[String]) -> Result<Vec<Vec<String>>, SweepError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| SweepError::Input(format!("--resume: {}: {e}", path.display())))?;
-    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    if keep < bytes.len() {
-        let f = OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| io(path, e))?;
-        f.set_len(keep as u64).map_err(|e| io(path, e))?;
-    }
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .from_reader(&bytes[..keep]);
-    let mut rows = Vec::new();
-    for (i, r) in rdr.records().enumerate() {
-        let r = r.map_err(|e| SweepError::Input(format!("--resume: {}: {e}", path.display())))?;
-        let rec: Vec<String> = r.iter().map(String::from).collect();
-        if i == 0 {
-            if rec != cols {
-                return Err(SweepError::Input(format!(
-                    "--resume: {}: the header does not match this study's columns",
-                    path.display()
-                )));
-            }
-            continue;
-        }
-        rows.push(rec);
-    }
-    Ok(rows)
-}
-
 fn run_round(
     study: &Study,
     file: Option<PathBuf>,
     opts: &Options<'_>,
     label: &str,
+    notes: &mut Vec<String>,
 ) -> Result<Round, SweepError> {
     let cols = columns(study);
     let metrics = study.metric_columns();
@@ -295,32 +257,26 @@ fn run_round(
     let mut start = 0u64;
     let mut writer = None;
     if let Some(path) = &file {
-        let resuming = opts.resume && path.exists();
-        if resuming {
-            let rows = resume_rows(path, &cols)?;
-            if rows.len() as u64 > total {
+        let w = if opts.resume && path.exists() {
+            let (w, v) = resume::resume(path, &cols, |k, rec| tally.add(k, rec))?;
+            if v.rows > total {
                 return Err(SweepError::Input(format!(
                     "--resume: {} has more rows than the study has variants",
                     path.display()
                 )));
             }
-            for (k, rec) in rows.into_iter().enumerate() {
-                tally.add(k as u64, rec);
+            if v.damaged {
+                notes.push(format!(
+                    "--resume: {} did not match its checksums after row {} (changed after it was written); the rest was run again",
+                    path.display(),
+                    v.rows
+                ));
             }
-            start = tally.counts.variants;
-        }
-        let f = if resuming {
-            OpenOptions::new().append(true).open(path)
+            start = v.rows;
+            w
         } else {
-            File::create(path)
-        }
-        .map_err(|e| io(path, e))?;
-        let mut w = csv::WriterBuilder::new()
-            .has_headers(false)
-            .from_writer(BufWriter::new(f));
-        if !resuming || start == 0 && std::fs::metadata(path).map(|m| m.len()).unwrap_or(0) == 0 {
-            w.write_record(&cols).map_err(|e| io(path, e))?;
-        }
+            resume::BlockWriter::create(path, &cols)?
+        };
         writer = Some(w);
     }
     let bar = if opts.progress {
@@ -345,11 +301,8 @@ fn run_round(
             .into_par_iter()
             .map(|k| record(study, &metrics, k))
             .collect();
-        if let (Some(w), Some(path)) = (writer.as_mut(), &file) {
-            for r in &recs {
-                w.write_record(r).map_err(|e| io(path, e))?;
-            }
-            w.flush().map_err(|e| io(path, e))?;
+        if let Some(w) = writer.as_mut() {
+            w.write_block(&recs, recs.len() as u64)?;
         }
         for (j, r) in recs.into_iter().enumerate() {
             tally.add(k0 + j as u64, r);
@@ -369,11 +322,20 @@ fn run_round(
 
 /// The whole study: the grid, refinement rounds, boundaries.
 pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
-    if let Some(dir) = opts.out {
-        prepare(study, dir, opts.resume)?;
-    }
+    let mut notes = Vec::new();
+    let resume = match opts.out {
+        Some(dir) => prepare(study, dir, opts.resume, &mut notes)?,
+        None => false,
+    };
+    let opts = &Options { resume, ..*opts };
     let file = |name: &str| opts.out.map(|d| d.join(name));
-    let mut rounds = vec![run_round(study, file("variants.csv"), opts, "grid")?];
+    let mut rounds = vec![run_round(
+        study,
+        file("variants.csv"),
+        opts,
+        "grid",
+        &mut notes,
+    )?];
     if let Some(r) = study.refine {
         for i in 1..=r.rounds {
             let last = rounds.last().expect("a round ran");
@@ -401,6 +363,7 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
                 file(&format!("refine-{i}.csv")),
                 opts,
                 &format!("refine {i}"),
+                &mut notes,
             )?;
             rounds.push(round);
         }
@@ -411,7 +374,6 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
             boundaries.push(classify::bisect(study, *p, ind, a, b).map_err(SweepError::Io)?);
         }
     }
-    let mut notes = Vec::new();
     let keys: Vec<&str> = study.axes.iter().map(|a| a.key.as_str()).collect();
     if study.base.stop.rule == StopRule::Handlebar
         && keys.contains(&"initial.theta")
@@ -429,14 +391,21 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
     })
 }
 
-/// Creates the output folder and `study.json`, or checks it when resuming.
-fn prepare(study: &Study, dir: &Path, resume: bool) -> Result<(), SweepError> {
+/// Creates the output folder and `study.json`, or checks it when resuming. Returns
+/// whether there is a run to resume: a folder without `study.json` (the first run was
+/// stopped before it wrote it) starts from the beginning.
+fn prepare(
+    study: &Study,
+    dir: &Path,
+    resume: bool,
+    notes: &mut Vec<String>,
+) -> Result<bool, SweepError> {
     crate::output::prepare_out_dir(dir).map_err(SweepError::Input)?;
     let path = dir.join("study.json");
     let hash = study_hash(study);
-    if resume {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| SweepError::Input(format!("--resume: {}: {e}", path.display())))?;
+    if resume && path.exists() {
+        let text = crate::scenario::read_text(&path, "--resume")
+            .map_err(|e| SweepError::Input(e.to_string()))?;
         let old: Value = serde_json::from_str(&text)
             .map_err(|e| SweepError::Input(format!("--resume: {}: {e}", path.display())))?;
         if old["hash"].as_str() != Some(hash.as_str()) {
@@ -446,7 +415,13 @@ fn prepare(study: &Study, dir: &Path, resume: bool) -> Result<(), SweepError> {
                 old["hash"].as_str().unwrap_or("?")
             )));
         }
-        return Ok(());
+        return Ok(true);
+    }
+    if resume {
+        notes.push(format!(
+            "--resume: {} did not exist (the first run stopped before writing it); the sweep started from the beginning",
+            path.display()
+        ));
     }
     let doc = json!({
         "study": study.to_json(),
@@ -455,9 +430,10 @@ fn prepare(study: &Study, dir: &Path, resume: bool) -> Result<(), SweepError> {
         "units": column_units(study),
         "version": crate::VERSION,
     });
-    let mut f = File::create(&path).map_err(|e| io(&path, e))?;
-    writeln!(f, "{doc:#}").map_err(|e| io(&path, e))?;
-    Ok(())
+    // Atomic: a kill leaves either no study.json or a whole one.
+    crate::output::files::write_file(&path, format!("{doc:#}\n").as_bytes())
+        .map_err(SweepError::Io)?;
+    Ok(false)
 }
 
 /// A CSV record as a flat JSON object with typed values.

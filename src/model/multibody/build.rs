@@ -10,6 +10,13 @@ use super::file::{BodySpec, ComponentFile, ForceFrame, JointKind, PlaceSpec, Sha
 use super::spatial::{Inertia, M3, Placement, V3, rotation};
 use super::{BodyForce, BodyInfo, Coupling, Link, Model, Motion};
 use nalgebra::SymmetricEigen;
+use std::collections::HashMap;
+
+/// The most bodies a component file may have. The build is linear in the bodies, but
+/// every unlocked joint adds a coordinate and the dynamics are quadratic in those.
+pub const MAX_BODIES: usize = 10_000;
+/// The most movable links (unlocked joints: the translation, the lean, rolling wheels).
+pub const MAX_LINKS: usize = 256;
 
 /// A model file that cannot be built; `key` names the body or key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -106,26 +113,42 @@ impl Model {
         if file.bodies.is_empty() {
             return Err(err("body", "the model has no bodies"));
         }
-        let index = |name: &str| file.bodies.iter().position(|b| b.name == name);
+        if file.bodies.len() > MAX_BODIES {
+            return Err(err(
+                "body",
+                format!(
+                    "{} bodies: a component file has 1 to {MAX_BODIES} bodies",
+                    file.bodies.len()
+                ),
+            ));
+        }
+        // Name lookups by hash: the build stays linear in the number of bodies.
+        let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(file.bodies.len());
+        let mut joints: HashMap<&str, usize> = HashMap::new();
         for (i, b) in file.bodies.iter().enumerate() {
             let key = format!("body {}", b.name);
             if b.name.is_empty() || b.name == GROUND {
                 return Err(err(key, "a body needs a name other than \"ground\""));
             }
-            if index(&b.name) != Some(i) {
+            if by_name.insert(b.name.as_str(), i).is_some() {
                 return Err(err(key, "two bodies have this name"));
             }
             if let Some(j) = &b.joint.name
-                && let Some(other) = file.bodies[..i]
-                    .iter()
-                    .find(|o| o.joint.name.as_ref() == Some(j))
+                && let Some(&other) = joints.get(j.as_str())
             {
                 return Err(err(
                     format!("body {}.joint.name", b.name),
-                    format!("{j:?} is already the joint of body {:?}", other.name),
+                    format!(
+                        "{j:?} is already the joint of body {:?}",
+                        file.bodies[other].name
+                    ),
                 ));
             }
+            if let Some(j) = &b.joint.name {
+                joints.insert(j.as_str(), i);
+            }
         }
+        let index = |name: &str| by_name.get(name).copied();
         let parents: Vec<Option<usize>> = file
             .bodies
             .iter()
@@ -258,6 +281,15 @@ impl Model {
                 let add = in_link[i].inertia(&r.shape_inertia);
                 links[l].inertia = links[l].inertia.add(&add);
             }
+        }
+        if links.len() > MAX_LINKS {
+            return Err(err(
+                "body",
+                format!(
+                    "{} unlocked joints: a component file has at most {MAX_LINKS} (each is a coordinate of the dynamics)",
+                    links.len()
+                ),
+            ));
         }
         let translation = link_of[translation_body].expect("a prismatic joint makes a link");
         let lean = lean_link.expect("a revolute joint makes a link");
@@ -461,7 +493,15 @@ impl Model {
             .collect();
         let hb_link =
             link_of[handlebar_body].expect("checked: the handlebar hangs on the lean joint");
-        let beta_symmetric = beta_symmetric(file, &parents, &link_of, &links, lean, handlebar_body);
+        let beta_symmetric = beta_symmetric(
+            file,
+            &order,
+            &parents,
+            &link_of,
+            &links,
+            lean,
+            handlebar_body,
+        );
         let mut model = Model {
             name: file.name.clone(),
             gravity: g,
@@ -487,57 +527,67 @@ impl Model {
 
 fn beta_symmetric(
     file: &ComponentFile,
+    order: &[usize],
     parents: &[Option<usize>],
     link_of: &[Option<usize>],
     links: &[Link],
     lean: usize,
     handlebar: usize,
 ) -> bool {
-    let below_lean = |mut l: usize| loop {
-        if l == lean {
-            return true;
-        }
-        match links[l].parent {
-            Some(p) => l = p,
-            None => return false,
-        }
-    };
-    let under_handlebar = |mut b: usize| loop {
-        if b == handlebar {
-            return true;
-        }
-        match parents[b] {
-            Some(p) => b = p,
-            None => return false,
-        }
-    };
+    // In topological order a parent is settled before its children: one pass each
+    // (links are in topological order too).
+    let mut below_lean = vec![false; links.len()];
+    for l in 0..links.len() {
+        below_lean[l] = l == lean || links[l].parent.is_some_and(|p| below_lean[p]);
+    }
+    let mut under = vec![false; parents.len()];
+    for &b in order {
+        under[b] = b == handlebar || parents[b].is_some_and(|p| under[p]);
+    }
     (0..file.bodies.len()).all(|b| {
-        let carried = link_of[b].is_some_and(below_lean);
-        !carried || file.bodies[b].mass == 0.0 || under_handlebar(b)
+        let carried = link_of[b].is_some_and(|l| below_lean[l]);
+        !carried || file.bodies[b].mass == 0.0 || under[b]
     })
 }
 
 fn topological(file: &ComponentFile, parents: &[Option<usize>]) -> Result<Vec<usize>, ModelError> {
+    const UNSEEN: usize = usize::MAX;
+    const ON_WALK: usize = usize::MAX - 1;
     let n = parents.len();
-    // Depth by walking up; a walk that meets a body twice is a cycle.
-    let mut depth = vec![0usize; n];
-    for (i, slot) in depth.iter_mut().enumerate() {
-        let (mut j, mut d) = (i, 0);
-        let mut chain = vec![file.bodies[i].name.as_str()];
-        while let Some(p) = parents[j] {
-            d += 1;
-            chain.push(file.bodies[p].name.as_str());
-            // The first name seen twice closes the loop: report it once round.
-            let last = chain[chain.len() - 1];
-            if let Some(start) = chain[..chain.len() - 1].iter().position(|c| *c == last) {
-                return Err(err(
-                    format!("body {}.parent", file.bodies[i].name),
-                    format!("the parents form a cycle: {}", chain[start..].join(" -> ")),
-                ));
+    // Depths, memoised: each body is walked once. A walk that meets a body on the
+    // current walk has found a cycle.
+    let mut depth = vec![UNSEEN; n];
+    let mut walk: Vec<usize> = Vec::new();
+    for i in 0..n {
+        let mut j = Some(i);
+        while let Some(b) = j {
+            match depth[b] {
+                ON_WALK => {
+                    let start = walk.iter().position(|&w| w == b).unwrap_or(0);
+                    let mut chain: Vec<&str> = walk[start..]
+                        .iter()
+                        .map(|&w| file.bodies[w].name.as_str())
+                        .collect();
+                    chain.push(file.bodies[b].name.as_str());
+                    return Err(err(
+                        format!("body {}.parent", file.bodies[i].name),
+                        format!("the parents form a cycle: {}", chain.join(" -> ")),
+                    ));
+                }
+                UNSEEN => {
+                    depth[b] = ON_WALK;
+                    walk.push(b);
+                    j = parents[b];
+                }
+                _ => break,
             }
-            j = p;
         }
-        *slot = d;
+        // Unwind: the last body walked sits on a known depth (or on the ground).
+        let mut d = j.map_or(0, |b| depth[b] + 1);
+        while let Some(b) = walk.pop() {
+            depth[b] = d;
+            d += 1;
+        }
     }
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| depth[i]);
