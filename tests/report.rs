@@ -67,7 +67,31 @@ fn source_value(dir: &Path, src: &str) -> f64 {
 #[test]
 fn report_tables_show_the_runs_json_and_the_page_is_deterministic() {
     let a = tmp("a");
+    // Links where the report writes, to outside: replaced, never written through.
+    #[cfg(unix)]
+    let outside = {
+        let o = tmp("outside");
+        std::fs::write(o.join("victim.html"), "keep me").unwrap();
+        std::os::unix::fs::symlink(o.join("victim.html"), a.join("index.html")).unwrap();
+        std::os::unix::fs::symlink(&o, a.join("table4")).unwrap();
+        o
+    };
     let html = run_report(&a);
+    #[cfg(unix)]
+    {
+        let entries = std::fs::read_dir(&outside).unwrap().count();
+        assert_eq!(entries, 1, "nothing written into the linked folder");
+        assert_eq!(
+            std::fs::read_to_string(outside.join("victim.html")).unwrap(),
+            "keep me"
+        );
+        assert!(
+            std::fs::symlink_metadata(a.join("table4"))
+                .unwrap()
+                .is_dir()
+        );
+        let _ = std::fs::remove_dir_all(&outside);
+    }
 
     // Every number cell is its source's value, rounded to the digits shown.
     let cells = number_cells(&html);
