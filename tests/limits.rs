@@ -281,6 +281,12 @@ fn file_keys_are_named_and_messages_are_one_line() {
         &["input.fo\\nrce"],
     );
     assert_bad_input(&["simulate", "--model", "non\nlinear"], &["model"]);
+    // A huge echoed value is cut: the line stays readable.
+    let e = assert_bad_input(
+        &["simulate", "--model", &"m".repeat(5000)],
+        &["model", "..."],
+    );
+    assert!(e.len() < 1100, "{} bytes", e.len());
     assert!(Path::new(&empty).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

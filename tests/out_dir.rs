@@ -22,12 +22,13 @@ fn small_study(dir: &Path) -> PathBuf {
     p
 }
 
-/// A study far too big to finish while the test looks at it.
+/// A study far too big to finish while the test looks at it, even in release on many
+/// cores: 2 million multibody variants (about 60 µs each).
 fn big_study(dir: &Path) -> PathBuf {
     let p = dir.join("big.toml");
     std::fs::write(
         &p,
-        "[scenario]\nsolver.rtol = 1e-6\n[vary]\n\"initial.theta\" = { from = 0.0, to = 0.3, step = 0.0003 }\n\"input.force\" = { from = 200, to = 349.5, step = 0.5 }\n",
+        "[scenario]\nmodel = \"multibody\"\n[vary]\n\"initial.theta\" = { from = 0.0, to = 0.3, step = 0.0003 }\n\"input.force\" = { from = 200, to = 349.5, step = 0.075 }\n",
     )
     .unwrap();
     p
