@@ -35,7 +35,7 @@ fn control(c: &mut Criterion) {
     let mut group = c.benchmark_group("robustness");
     group.sample_size(10);
     group.bench_function("10000 riders", |b| {
-        b.iter(|| robustness(black_box(&s), 10_000, 1))
+        b.iter(|| robustness(black_box(&s), 10_000, 1).unwrap())
     });
     group.finish();
 }

@@ -6,7 +6,7 @@ use dicycle::control::study::CRUISE;
 use dicycle::output;
 use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
 use dicycle::study::{Study, optimize, sweep};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -199,25 +199,24 @@ enum ControlCmd {
     },
 }
 
-fn control_scenario(common: &ScenarioArgs, extra: &[(&str, &str)]) -> Result<Scenario, Failure> {
-    let mut sets: Vec<(String, String)> = CRUISE
-        .iter()
-        .chain(extra)
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
+/// The controlled cruise ([`CRUISE`] and the subcommand's `defaults`), or the scenario
+/// file in their place; then the subcommand's own flags, --beta and --set, in order.
+fn control_scenario(
+    common: &ScenarioArgs,
+    defaults: &[(&str, &str)],
+    flags: &[(&str, &str)],
+) -> Result<Scenario, Failure> {
+    let pair = |(k, v): &(&str, &str)| (k.to_string(), v.to_string());
+    let mut sets: Vec<(String, String)> = match common.scenario {
+        Some(_) => vec![],
+        None => CRUISE.iter().chain(defaults).map(pair).collect(),
+    };
+    sets.extend(flags.iter().map(pair));
     if let Some(b) = &common.beta {
         sets.push(("input.beta".into(), b.clone()));
     }
     for s in &common.sets {
         sets.push(split_assignment(s)?);
-    }
-    // A scenario file replaces the cruise defaults.
-    if common.scenario.is_some() {
-        sets.retain(|(k, _)| !CRUISE.iter().chain(extra).any(|(c, _)| c == k));
-        for s in &common.sets {
-            sets.push(split_assignment(s)?);
-        }
-        sets.dedup();
     }
     Ok(Scenario::resolve(common.scenario.as_deref(), &sets)?)
 }
@@ -240,12 +239,11 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
             if let Some(r) = &r {
                 extra.push(("control.r", r.as_str()));
             }
-            let scenario = control_scenario(&common, &extra)?;
-            let json = output::control_design_json(&scenario)
-                .map_err(|e| Failure::Input(e.to_string()))?;
+            let scenario = control_scenario(&common, &[], &extra)?;
+            let json = output::control_design_json(&scenario)?;
             match format {
-                Format::Json => println!("{json:#}"),
-                _ => print!("{}", output::control_design_table(&json)),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                _ => emit(&output::control_design_table(&json))?,
             }
         }
         ControlCmd::PushLimit { common, format } => {
@@ -255,6 +253,7 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                     ("input.push", "{ force = 200.0, t0 = 5.0, duration = 0.2 }"),
                     ("stop.t_end", "15"),
                 ],
+                &[],
             )?;
             let limit = cs::push_limit(&scenario)?;
             let json = serde_json::json!({
@@ -263,11 +262,11 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                 "version": dicycle::VERSION,
             });
             match format {
-                Format::Json => println!("{json:#}"),
-                _ => println!(
-                    "largest push survived: {:.6} N for {} s at t = {} s; 10% more falls: {}",
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                _ => emit(&format!(
+                    "largest push survived: {:.6} N for {} s at t = {} s; 10% more falls: {}\n",
                     limit.force, limit.duration, limit.t0, limit.falls_at_110_percent
-                ),
+                ))?,
             }
         }
         ControlCmd::Robustness {
@@ -277,48 +276,132 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
             out,
             format,
         } => {
-            if samples == 0 {
-                return Err(Failure::Input("--samples = 0: must be at least 1".into()));
+            if !(1..=cs::MAX_SAMPLES).contains(&samples) {
+                return Err(Failure::Input(format!(
+                    "--samples = {samples}: must be in [1, {}]",
+                    cs::MAX_SAMPLES
+                )));
             }
-            let scenario = control_scenario(&common, &[("control.design_vehicle", "{}")])?;
-            if let Some(dir) = &out {
-                prepare_dir(dir)?;
-            }
-            let (summary, rows) = cs::robustness(&scenario, samples, seed);
-            let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
-            if let Some(dir) = &out {
-                write(&dir.join("robustness.csv"), &cs::sample_csv(&rows))?;
-                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
-            }
+            let scenario = control_scenario(&common, &[], &[])?;
+            // Bad input exits before --out is touched.
+            cs::robustness_check(&scenario, samples)?;
+            let (summary, json) = robustness_run(&scenario, samples, seed, out.as_deref())?;
             match format {
-                Format::Json => println!("{json:#}"),
-                _ => println!(
-                    "{} of {} riders passed ({:.2} %), seed {}; worst: {}",
-                    summary.passed,
-                    summary.samples,
-                    100.0 * summary.pass_fraction,
-                    seed,
-                    summary.worst.map_or("none".into(), |w| format!(
-                        "#{} mass {:.1} kg, L_G {:.3} m, lean0 {:+.4} rad: stayed up {}, max speed {:.4} m/s, max lean {:.4} rad",
-                        w.index, w.user_mass, w.com_distance, w.lean0, w.stayed_up, w.max_speed, w.max_lean
-                    ))
-                ),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                _ => emit(&robustness_line(&summary))?,
             }
         }
     }
     Ok(())
 }
 
-/// Bad input (exit 2) or a failure while running (exit 1).
+/// Runs the Monte Carlo, streaming DIR/robustness.csv block by block.
+fn robustness_run(
+    scenario: &Scenario,
+    n: u64,
+    seed: u64,
+    out: Option<&Path>,
+) -> Result<(dicycle::control::study::Robustness, serde_json::Value), Failure> {
+    use dicycle::control::study as cs;
+    let path = out.map(|d| d.join("robustness.csv"));
+    let cannot = |e: std::io::Error| {
+        let p = path.as_deref().unwrap_or(Path::new("robustness.csv"));
+        Failure::Run(format!("{}: cannot write: {e}", p.display()))
+    };
+    let mut csv = match (out, &path) {
+        (Some(dir), Some(p)) => {
+            prepare_dir(dir)?;
+            let file = std::fs::File::create(p).map_err(cannot)?;
+            let mut w = std::io::BufWriter::new(file);
+            writeln!(w, "{}", cs::SAMPLE_CSV_HEADER).map_err(cannot)?;
+            Some(w)
+        }
+        _ => None,
+    };
+    let summary = cs::robustness_each(scenario, n, seed, |block| match csv.as_mut() {
+        Some(w) => w.write_all(cs::sample_csv_rows(block).as_bytes()),
+        None => Ok(()),
+    })
+    .map_err(|e| match e {
+        cs::RobustnessError::Scenario(e) => Failure::from(e),
+        cs::RobustnessError::Sink(e) => cannot(e),
+    })?;
+    if let Some(mut w) = csv {
+        w.flush().map_err(cannot)?;
+    }
+    let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
+    if let Some(dir) = out {
+        write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+    }
+    Ok((summary, json))
+}
+
+fn robustness_line(r: &dicycle::control::study::Robustness) -> String {
+    let num = |x: Option<f64>| x.map_or("n/a".into(), |v| format!("{v:.4}"));
+    let failed = match &r.first_failure {
+        Some(f) => format!(
+            "; {} run{} failed (first: #{}, {})",
+            r.failed,
+            if r.failed == 1 { "" } else { "s" },
+            f.index,
+            f.error.as_deref().unwrap_or("")
+        ),
+        None => String::new(),
+    };
+    let worst = r.worst.as_ref().map_or("none".into(), |w| {
+        format!(
+            "#{} mass {:.1} kg, L_G {:.3} m, lean0 {:+.4} rad: stayed up {}, max speed {} m/s, max lean {} rad",
+            w.index,
+            w.user_mass,
+            w.com_distance,
+            w.lean0,
+            w.stayed_up,
+            num(w.max_speed),
+            num(w.max_lean)
+        )
+    });
+    format!(
+        "{} of {} riders passed ({:.2} %), seed {}{failed}; worst: {worst}\n",
+        r.passed,
+        r.samples,
+        100.0 * r.pass_fraction,
+        r.seed
+    )
+}
+
+/// Bad input (exit 2), a failure while running (exit 1), or stdout closed by its
+/// reader (exit 0, quietly: `dicycle simulate | head -c1` is not an error).
 enum Failure {
     Input(String),
     Run(String),
+    Closed,
 }
 
 impl From<ScenarioError> for Failure {
     fn from(e: ScenarioError) -> Self {
-        Failure::Input(e.to_string())
+        match e.is_input() {
+            true => Failure::Input(e.to_string()),
+            false => Failure::Run(e.to_string()),
+        }
     }
+}
+
+/// Writes `text` to stdout and flushes it. A reader that has gone (EPIPE) ends the
+/// program quietly; any other error (ENOSPC on a full disk) is a failure.
+fn emit(text: &str) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::Closed,
+            _ => Failure::Run(format!("stdout: cannot write: {e}")),
+        })
+}
+
+/// A line to stderr: progress and error messages are best effort, since the exit
+/// status already says how the run ended.
+fn note(text: &str) {
+    let _ = writeln!(std::io::stderr(), "{text}");
 }
 
 impl From<dicycle::report::Failure> for Failure {
@@ -425,9 +508,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Csv => print!("{}", output::run_csv(&scenario, &run)),
-                Format::Table => print!("{}", output::run_table(&scenario, &run)),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Csv => emit(&output::run_csv(&scenario, &run))?,
+                Format::Table => emit(&output::run_table(&scenario, &run))?,
             }
         }
         Command::Sweep {
@@ -458,11 +541,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Table | Format::Csv => print!(
-                    "{}",
-                    output::sweep_table(&study.name, &json, started.elapsed())
-                ),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Table | Format::Csv => {
+                    emit(&output::sweep_table(&study.name, &json, started.elapsed()))?
+                }
             }
         }
         Command::Optimize {
@@ -482,10 +564,8 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let opt = optimize::optimize(&study, &settings)?;
             let json = opt.to_json(&study);
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Table | Format::Csv => {
-                    print!("{}", output::optimize_table(&study.name, &json))
-                }
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Table | Format::Csv => emit(&output::optimize_table(&study.name, &json))?,
             }
         }
         Command::Control { action } => control(action)?,
@@ -517,9 +597,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 .as_deref()
                 .unwrap_or("models/seed-transporter.toml (built in)");
             match format {
-                Format::Json => println!("{:#}", output::multibody::inspect_json(source, &tree)),
+                Format::Json => emit(&format!(
+                    "{:#}\n",
+                    output::multibody::inspect_json(source, &tree)
+                ))?,
                 Format::Table | Format::Csv => {
-                    print!("{}", output::multibody::inspect_table(source, &tree))
+                    emit(&output::multibody::inspect_table(source, &tree))?
                 }
             }
         }
@@ -529,25 +612,31 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let mut last = started;
             let mut progress = |i: usize, title: &str| {
                 if i > 0 {
-                    eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+                    note(&format!(
+                        "      done in {:.2} s",
+                        last.elapsed().as_secs_f64()
+                    ));
                 }
                 last = std::time::Instant::now();
-                eprintln!("[{}/{steps}] {title}", i + 1);
+                note(&format!("[{}/{steps}] {title}", i + 1));
             };
             dicycle::report::report(&out, &mut progress)?;
-            eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
-            println!(
-                "report written to {} in {:.1} s",
+            note(&format!(
+                "      done in {:.2} s",
+                last.elapsed().as_secs_f64()
+            ));
+            emit(&format!(
+                "report written to {} in {:.1} s\n",
                 out.join("index.html").display(),
                 started.elapsed().as_secs_f64()
-            );
+            ))?;
         }
         Command::Linearize { common, format } => {
             let scenario = resolve(&common, &[])?;
             let p = scenario.planar()?;
             match format {
-                Format::Json => println!("{:#}", output::linearize_json(&scenario, &p)),
-                Format::Table | Format::Csv => print!("{}", output::linearize_table(&scenario, &p)),
+                Format::Json => emit(&format!("{:#}\n", output::linearize_json(&scenario, &p)))?,
+                Format::Table | Format::Csv => emit(&output::linearize_table(&scenario, &p))?,
             }
         }
     }
@@ -555,15 +644,29 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print to stdout, usage errors to stderr (exit 2).
+        Err(e) => {
+            let printed = e.print().and_then(|()| std::io::stdout().flush());
+            return match (e.use_stderr(), printed) {
+                (true, _) => ExitCode::from(2),
+                (false, Err(io)) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    note(&format!("error: stdout: cannot write: {io}"));
+                    ExitCode::from(1)
+                }
+                (false, _) => ExitCode::SUCCESS,
+            };
+        }
+    };
     match main_inner(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) | Err(Failure::Closed) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
+            note(&format!("error: {msg}"));
             ExitCode::from(2)
         }
         Err(Failure::Run(msg)) => {
-            eprintln!("error: {msg}");
+            note(&format!("error: {msg}"));
             ExitCode::from(1)
         }
     }

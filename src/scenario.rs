@@ -227,6 +227,9 @@ pub enum ScenarioError {
     },
     #[error("{key}: {msg}")]
     Field { key: String, msg: String },
+    /// Valid input on which a computation failed (exit 1, not 2).
+    #[error("{key}: {msg}")]
+    Failed { key: String, msg: String },
     #[error("{key} = {value}: must be {allowed}")]
     Range {
         key: String,
@@ -236,6 +239,11 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// Bad input (exit 2), or a failure while running on valid input (exit 1).
+    pub fn is_input(&self) -> bool {
+        !matches!(self, ScenarioError::Failed { .. })
+    }
+
     fn range(key: &str, value: f64, allowed: impl Into<String>) -> Self {
         ScenarioError::Range {
             key: key.into(),
@@ -604,9 +612,10 @@ impl Scenario {
         let ss = StateSpace::new(&planar);
         let q = lqr::M4::from_diagonal(&lqr::V4::from_column_slice(&c.q));
         let design = lqr::design(&ss.a, &ss.b.column(0).into_owned(), &q, c.r).map_err(|e| {
-            ScenarioError::Field {
-                key: "control".into(),
-                msg: e.to_string(),
+            let (key, msg) = ("control".into(), e.to_string());
+            match e.is_input() {
+                true => ScenarioError::Field { key, msg },
+                false => ScenarioError::Failed { key, msg },
             }
         })?;
         Ok((planar, ss, design))
@@ -735,6 +744,10 @@ impl Scenario {
                 key: "components".into(),
                 msg: format!("{name}: {e}"),
             })?;
+        tree.check_numbers().map_err(|e| ScenarioError::Field {
+            key: "components".into(),
+            msg: format!("{name}: {e}"),
+        })?;
         let l = tree.lumped();
         let planar = Planar {
             k: crate::vehicle::Constants {

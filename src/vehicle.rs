@@ -64,6 +64,92 @@ impl Constants {
     pub fn det(&self) -> f64 {
         self.a * self.c - self.b * self.b
     }
+
+    /// What every planar model needs before its equations run: A, B, C finite, the
+    /// mass matrix positive definite (A > 0, A·C − B² > 0), and the linear model's
+    /// coefficients finite. Valid parameters can still overflow here (I_Gw/R² with
+    /// R = 1e-200), and a NaN would reach the integrator or an eigen-solver.
+    pub fn check(&self, g: f64) -> Result<(), DerivedError> {
+        const A: &[&str] = &["wheel_radius", "wheel_inertia", "base_mass", "user_mass"];
+        const B: &[&str] = &["user_mass", "com_distance"];
+        const C: &[&str] = &["user_inertia", "com_distance", "user_mass"];
+        const MASS: &[&str] = &[
+            "wheel_radius",
+            "wheel_inertia",
+            "base_mass",
+            "user_mass",
+            "user_inertia",
+            "com_distance",
+        ];
+        const ALL: &[&str] = &[
+            "gravity",
+            "wheel_radius",
+            "wheel_inertia",
+            "base_mass",
+            "user_mass",
+            "user_inertia",
+            "com_distance",
+        ];
+        let d = self.det();
+        let checks: [(&'static str, f64, bool, &'static [&'static str]); 9] = [
+            ("A = M + I_Gw/R^2 + M_u [kg]", self.a, true, A),
+            ("B = M_u*L_G [kg*m]", self.b, false, B),
+            ("C = I_Gu + M_u*L_G^2 [kg*m^2]", self.c, true, C),
+            (
+                "the mass matrix determinant A*C - B^2 [kg^2*m^2]",
+                d,
+                true,
+                MASS,
+            ),
+            ("C/(A*C - B^2) [1/kg]", self.c / d, false, MASS),
+            ("B/(A*C - B^2) [1/(kg*m)]", self.b / d, false, MASS),
+            ("A/(A*C - B^2) [1/(kg*m^2)]", self.a / d, false, MASS),
+            (
+                "B^2*g/(A*C - B^2) [m/s^2]",
+                self.b * self.b * g / d,
+                false,
+                ALL,
+            ),
+            (
+                "A*B*g/(A*C - B^2) [1/s^2]",
+                self.a * self.b * g / d,
+                false,
+                ALL,
+            ),
+        ];
+        for (quantity, value, positive, deps) in checks {
+            let ok = value.is_finite() && if positive { value > 0.0 } else { value >= 0.0 };
+            if !ok {
+                return Err(DerivedError {
+                    quantity,
+                    value,
+                    positive,
+                    deps,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A lumped constant or model coefficient that is not finite (or not positive).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{quantity} = {value}: must be {}", self.requirement())]
+pub struct DerivedError {
+    pub quantity: &'static str,
+    pub value: f64,
+    pub positive: bool,
+    /// The `vehicle.*` fields it depends on.
+    pub deps: &'static [&'static str],
+}
+
+impl DerivedError {
+    pub fn requirement(&self) -> &'static str {
+        match self.positive {
+            true => "positive and finite",
+            false => "finite and non-negative",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -71,7 +157,7 @@ impl Constants {
 pub struct VehicleError {
     pub field: &'static str,
     pub value: f64,
-    pub allowed: &'static str,
+    pub allowed: String,
 }
 
 impl Vehicle {
@@ -93,11 +179,55 @@ impl Vehicle {
                 return Err(VehicleError {
                     field,
                     value,
-                    allowed: if positive { POS } else { NONNEG },
+                    allowed: (if positive { POS } else { NONNEG }).into(),
                 });
             }
         }
-        Ok(())
+        self.constants().check(self.gravity).map_err(|e| {
+            let (field, value) = self.culprit(&e);
+            VehicleError {
+                field,
+                value,
+                allowed: format!(
+                    "such that {} is {} (it is {}; seed Sec. 3.4.4)",
+                    e.quantity,
+                    e.requirement(),
+                    e.value
+                ),
+            }
+        })
+    }
+
+    /// The field to name when a derived quantity fails: for a zero (a singular mass
+    /// matrix), the first of its inputs that is zero; for an overflow, the input
+    /// furthest from its default in ratio.
+    fn culprit(&self, e: &DerivedError) -> (&'static str, f64) {
+        let d = Vehicle::default();
+        let field = |f: &str| match f {
+            "base_mass" => (self.base_mass, d.base_mass),
+            "user_mass" => (self.user_mass, d.user_mass),
+            "wheel_radius" => (self.wheel_radius, d.wheel_radius),
+            "wheel_inertia" => (self.wheel_inertia, d.wheel_inertia),
+            "user_inertia" => (self.user_inertia, d.user_inertia),
+            "com_distance" => (self.com_distance, d.com_distance),
+            _ => (self.gravity, d.gravity),
+        };
+        let zero = e.value.is_finite() && e.value <= 0.0;
+        let pick = e.deps.iter().copied().max_by(|a, b| {
+            let far = |f: &str| {
+                let (v, d) = field(f);
+                match (zero, v > 0.0) {
+                    (true, false) => f64::INFINITY,
+                    (true, true) => 0.0,
+                    (false, false) => f64::NEG_INFINITY,
+                    (false, true) => (v / d).ln().abs(),
+                }
+            };
+            // On a tie the earlier field wins.
+            far(a).total_cmp(&far(b)).then(std::cmp::Ordering::Greater)
+        });
+        let f = pick.unwrap_or("user_mass");
+        (f, field(f).0)
     }
 
     pub fn constants(&self) -> Constants {

@@ -106,10 +106,10 @@ fn robustness_is_reproducible_and_reports_a_worst_case() {
     s.input.push = None;
     s.stop.t_end = 30.0;
     s.control.design_vehicle = Some(Default::default());
-    let (a, rows) = robustness(&s, 64, 7);
-    let (b, _) = robustness(&s, 64, 7);
+    let (a, rows) = robustness(&s, 64, 7).unwrap();
+    let (b, _) = robustness(&s, 64, 7).unwrap();
     assert_eq!(a, b, "same seed, same result");
-    let (c, _) = robustness(&s, 64, 8);
+    let (c, _) = robustness(&s, 64, 8).unwrap();
     assert_ne!(a.worst, c.worst, "another seed samples other riders");
     assert_eq!(rows.len(), 64);
     assert!(

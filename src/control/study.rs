@@ -2,8 +2,9 @@
 //! over a population of riders (a seeded Monte Carlo, run in parallel).
 
 use super::SPEED_LIMIT;
+use crate::model::ModelKind;
 use crate::model::Push;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{ControlKind, Scenario, ScenarioError};
 use rand_pcg::rand_core::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -31,15 +32,29 @@ pub struct PushLimit {
 }
 
 fn stays_up(s: &Scenario) -> Result<bool, ScenarioError> {
-    let run = s.setup()?.run().map_err(|e| ScenarioError::Field {
+    let run = s.setup()?.run().map_err(|e| ScenarioError::Failed {
         key: "simulation".into(),
         msg: e.to_string(),
     })?;
     Ok(run.closed_loop.is_some_and(|c| c.stayed_up))
 }
 
+/// Push-limit and robustness study a controller: an open-loop scenario is bad input.
+fn require_controller(base: &Scenario, what: &str) -> Result<(), ScenarioError> {
+    if base.control.kind != ControlKind::Lqr {
+        return Err(ScenarioError::Field {
+            key: "control.kind".into(),
+            msg: format!(
+                "\"none\": {what} needs a controlled scenario (control.kind = \"lqr\"); set it in the scenario file or with --set control.kind=lqr"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Bisects the push force (in the push's direction) between survival and a fall.
 pub fn push_limit(base: &Scenario) -> Result<PushLimit, ScenarioError> {
+    require_controller(base, "push-limit")?;
     let push = base.input.push.unwrap_or(Push {
         force: 200.0,
         t0: 5.0,
@@ -87,8 +102,15 @@ pub fn push_limit(base: &Scenario) -> Result<PushLimit, ScenarioError> {
     })
 }
 
-/// One sampled rider and how the ride went.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// The most samples `robustness` takes: about an hour on 16 cores.
+pub const MAX_SAMPLES: u64 = 1_000_000;
+/// Samples run in parallel per block; results stream out block by block, so memory
+/// does not grow with the sample count.
+const BLOCK: u64 = 4096;
+
+/// One sampled rider and how the ride went. The ride's numbers are None when the run
+/// failed (`error` says why).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sample {
     pub index: u64,
     pub user_mass: f64,
@@ -97,11 +119,11 @@ pub struct Sample {
     /// φ0 = θ0 + β [rad].
     pub lean0: f64,
     pub stayed_up: bool,
-    pub max_speed: f64,
-    pub max_lean: f64,
-    pub max_force: f64,
+    pub max_speed: Option<f64>,
+    pub max_lean: Option<f64>,
+    pub max_force: Option<f64>,
     pub pass: bool,
-    pub error: Option<&'static str>,
+    pub error: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -110,90 +132,207 @@ pub struct Robustness {
     pub seed: u64,
     pub passed: u64,
     pub pass_fraction: f64,
-    /// The failed sample with the largest lean, or, if none failed, the passing sample
-    /// closest to the speed limit.
+    /// Samples whose run failed (a result, counted apart from the riders who fell).
+    pub failed: u64,
+    /// The lowest-numbered failed run, with its reason.
+    pub first_failure: Option<Sample>,
+    /// Of the runs that completed: the failed sample with the largest lean, or, if none
+    /// failed, the passing sample closest to the speed limit.
     pub worst: Option<Sample>,
+}
+
+/// Bad input (or a design failure) in the base scenario, or the sink's error.
+#[derive(Debug)]
+pub enum RobustnessError<E> {
+    Scenario(ScenarioError),
+    Sink(E),
+}
+
+/// [`robustness_each`] collecting every sample (for small `n`).
+pub fn robustness(
+    base: &Scenario,
+    n: u64,
+    seed: u64,
+) -> Result<(Robustness, Vec<Sample>), ScenarioError> {
+    let mut all = vec![];
+    let summary = robustness_each(base, n, seed, |block| {
+        all.extend_from_slice(block);
+        Ok::<(), std::convert::Infallible>(())
+    })
+    .map_err(|e| match e {
+        RobustnessError::Scenario(e) => e,
+        RobustnessError::Sink(never) => match never {},
+    })?;
+    Ok((summary, all))
 }
 
 /// The rider population of the issue: mass U(40, 120) kg, L_G U(0.8, 1.2) m, I_Gu scaled
 /// as 20·(m/61)·L_G², initial lean φ0 U(−0.1, 0.1) rad; a 30 s cruise at 4 m/s on gains
-/// designed for the nominal rider. Sample i draws from its own PCG stream seeded by
-/// (seed, i), so the result does not depend on the thread count.
-pub fn robustness(base: &Scenario, n: u64, seed: u64) -> (Robustness, Vec<Sample>) {
-    let samples: Vec<Sample> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let mut rng =
-                rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-            // Uniform on [lo, hi) from the top 53 bits.
-            let mut uniform = |lo: f64, hi: f64| {
-                lo + (hi - lo) * ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-            };
-            let m = uniform(40.0, 120.0);
-            let l = uniform(0.8, 1.2);
-            let lean0 = uniform(-0.1, 0.1);
-            let mut s = base.clone();
-            s.vehicle.user_mass = m;
-            s.vehicle.com_distance = l;
-            s.vehicle.user_inertia = 20.0 * (m / 61.0) * l * l;
-            s.initial.theta = lean0 - s.input.beta;
-            let mut out = Sample {
-                index: i,
-                user_mass: m,
-                com_distance: l,
-                user_inertia: s.vehicle.user_inertia,
-                lean0,
-                stayed_up: false,
-                max_speed: f64::NAN,
-                max_lean: f64::NAN,
-                max_force: f64::NAN,
-                pass: false,
-                error: None,
-            };
-            match s.setup().map(|st| st.run()) {
-                Ok(Ok(run)) => {
-                    let c = run.closed_loop.expect("a controlled run");
-                    out.stayed_up = c.stayed_up;
-                    out.max_speed = run.max_speed.v;
-                    out.max_lean = c.max_lean;
-                    out.max_force = c.max_force;
-                    out.pass = c.stayed_up && run.max_speed.v <= SPEED_LIMIT;
-                }
-                Ok(Err(_)) => out.error = Some("simulation failed"),
-                Err(_) => out.error = Some("invalid sample"),
+/// designed for the nominal rider (the scenario's vehicle unless it names a
+/// `control.design_vehicle`). Sample i draws from its own PCG stream seeded by
+/// (seed, i), so the result does not depend on the thread count. `sink` gets the
+/// samples in index order, a block at a time.
+pub fn robustness_each<E>(
+    base: &Scenario,
+    n: u64,
+    seed: u64,
+    mut sink: impl FnMut(&[Sample]) -> Result<(), E>,
+) -> Result<Robustness, RobustnessError<E>> {
+    let base = robustness_check(base, n).map_err(RobustnessError::Scenario)?;
+    let mut tally = Tally::default();
+    let mut start = 0;
+    while start < n {
+        let end = n.min(start + BLOCK);
+        let block: Vec<Sample> = (start..end)
+            .into_par_iter()
+            .map(|i| sample(&base, seed, i))
+            .collect();
+        block.iter().for_each(|s| tally.add(s));
+        sink(&block).map_err(RobustnessError::Sink)?;
+        start = end;
+    }
+    Ok(Robustness {
+        samples: n,
+        seed,
+        passed: tally.passed,
+        pass_fraction: tally.passed as f64 / n.max(1) as f64,
+        failed: tally.failed,
+        first_failure: tally.first_failure,
+        worst: tally.worst_fail.or(tally.closest_pass),
+    })
+}
+
+/// The checked base: a controller, an analytic model, the sample count in range, and
+/// gains that can be designed (once, here, rather than failing in every sample).
+pub fn robustness_check(base: &Scenario, n: u64) -> Result<Scenario, ScenarioError> {
+    if !(1..=MAX_SAMPLES).contains(&n) {
+        return Err(ScenarioError::Range {
+            key: "--samples".into(),
+            value: n as f64,
+            allowed: format!("in [1, {MAX_SAMPLES}]"),
+        });
+    }
+    require_controller(base, "robustness")?;
+    if base.model == ModelKind::Multibody {
+        return Err(ScenarioError::Field {
+            key: "model".into(),
+            msg: "\"multibody\": robustness samples vehicle.user_mass, com_distance and user_inertia, which the multibody model does not use (use nonlinear or linear)".into(),
+        });
+    }
+    let mut base = base.clone();
+    base.control.design_vehicle.get_or_insert(base.vehicle);
+    base.lqr_design()?;
+    Ok(base)
+}
+
+fn sample(base: &Scenario, seed: u64, i: u64) -> Sample {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    // Uniform on [lo, hi) from the top 53 bits.
+    let mut uniform =
+        |lo: f64, hi: f64| lo + (hi - lo) * ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64);
+    let m = uniform(40.0, 120.0);
+    let l = uniform(0.8, 1.2);
+    let lean0 = uniform(-0.1, 0.1);
+    let mut s = base.clone();
+    s.vehicle.user_mass = m;
+    s.vehicle.com_distance = l;
+    s.vehicle.user_inertia = 20.0 * (m / 61.0) * l * l;
+    s.initial.theta = lean0 - s.input.beta;
+    let mut out = Sample {
+        index: i,
+        user_mass: m,
+        com_distance: l,
+        user_inertia: s.vehicle.user_inertia,
+        lean0,
+        stayed_up: false,
+        max_speed: None,
+        max_lean: None,
+        max_force: None,
+        pass: false,
+        error: None,
+    };
+    let run = s
+        .setup()
+        .map_err(|e| format!("invalid sample: {e}"))
+        .and_then(|st| st.run().map_err(|e| format!("simulation failed: {e}")));
+    let c = match run {
+        Ok(run) => match run.closed_loop {
+            Some(c) => (c, run.max_speed.v),
+            None => {
+                out.error = Some("the run has no controller".into());
+                return out;
             }
-            out
-        })
-        .collect();
-    let passed = samples.iter().filter(|s| s.pass).count() as u64;
-    let worst = samples
-        .iter()
-        .filter(|s| !s.pass)
-        .max_by(|a, b| a.max_lean.total_cmp(&b.max_lean))
-        .or_else(|| {
-            samples
-                .iter()
-                .max_by(|a, b| a.max_speed.total_cmp(&b.max_speed))
-        })
-        .copied();
-    (
-        Robustness {
-            samples: n,
-            seed,
-            passed,
-            pass_fraction: passed as f64 / n.max(1) as f64,
-            worst,
         },
-        samples,
-    )
+        Err(e) => {
+            out.error = Some(e);
+            return out;
+        }
+    };
+    let (c, v) = c;
+    if let Some((what, x)) = [
+        ("max_speed", v),
+        ("max_lean", c.max_lean),
+        ("max_force", c.max_force),
+    ]
+    .into_iter()
+    .find(|(_, x)| !x.is_finite())
+    {
+        out.error = Some(format!("the run's {what} is {x}"));
+        return out;
+    }
+    out.stayed_up = c.stayed_up;
+    out.max_speed = Some(v);
+    out.max_lean = Some(c.max_lean);
+    out.max_force = Some(c.max_force);
+    out.pass = c.stayed_up && v <= SPEED_LIMIT;
+    out
+}
+
+/// The summary, built one sample at a time in index order.
+#[derive(Default)]
+struct Tally {
+    passed: u64,
+    failed: u64,
+    first_failure: Option<Sample>,
+    worst_fail: Option<Sample>,
+    closest_pass: Option<Sample>,
+}
+
+impl Tally {
+    fn add(&mut self, s: &Sample) {
+        // Ties keep the earlier sample.
+        let beats = |new: Option<f64>, old: &Option<Sample>, key: fn(&Sample) -> Option<f64>| {
+            old.as_ref()
+                .and_then(key)
+                .is_none_or(|o| new.is_some_and(|n| n > o))
+        };
+        if s.error.is_some() {
+            self.failed += 1;
+            if self.first_failure.is_none() {
+                self.first_failure = Some(s.clone());
+            }
+        } else if s.pass {
+            self.passed += 1;
+            if beats(s.max_speed, &self.closest_pass, |x| x.max_speed) {
+                self.closest_pass = Some(s.clone());
+            }
+        } else if beats(s.max_lean, &self.worst_fail, |x| x.max_lean) {
+            self.worst_fail = Some(s.clone());
+        }
+    }
 }
 
 pub const SAMPLE_CSV_HEADER: &str = "index,user_mass [kg],com_distance [m],user_inertia [kg*m^2],lean0 [rad],stayed_up,max_speed [m/s],max_lean [rad],max_force [N],pass,error";
 
-pub fn sample_csv(samples: &[Sample]) -> String {
-    let mut s = String::from(SAMPLE_CSV_HEADER);
-    s.push('\n');
+/// CSV rows for `samples` (no header); a failed run leaves its ride's cells empty and
+/// names the error, quoted.
+pub fn sample_csv_rows(samples: &[Sample]) -> String {
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let mut s = String::new();
     for x in samples {
+        let error = x.error.as_deref().map_or(String::new(), |e| {
+            format!("\"{}\"", e.replace('"', "\"\"").replace(['\n', '\r'], " "))
+        });
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{}\n",
             x.index,
@@ -202,12 +341,17 @@ pub fn sample_csv(samples: &[Sample]) -> String {
             x.user_inertia,
             x.lean0,
             x.stayed_up,
-            x.max_speed,
-            x.max_lean,
-            x.max_force,
+            opt(x.max_speed),
+            opt(x.max_lean),
+            opt(x.max_force),
             x.pass,
-            x.error.unwrap_or("")
+            error
         ));
     }
     s
+}
+
+/// The whole CSV: header and every row.
+pub fn sample_csv(samples: &[Sample]) -> String {
+    format!("{SAMPLE_CSV_HEADER}\n{}", sample_csv_rows(samples))
 }

@@ -88,10 +88,9 @@ impl StateSpace {
 
     /// Eigenvalues of `a`, sorted by real part then imaginary part. Analytically
     /// 0, 0, ±√(A·B·g/(A·C − B²)): one unstable real pole whenever B > 0.
+    /// NaN only if `a` is not finite, which the vehicle and model checks rule out.
     pub fn eigenvalues(&self) -> [Complex<f64>; 4] {
-        let mut ev: [Complex<f64>; 4] = self.a.complex_eigenvalues().into();
-        ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-        ev
+        eigenvalues4(&self.a).unwrap_or([Complex::new(f64::NAN, f64::NAN); 4])
     }
 
     /// Exact solution at `t` from `y0` at 0 under a piecewise-affine force, by a matrix
@@ -148,4 +147,43 @@ pub fn trim_nonlinear(p: &Planar) -> Trim {
         force: p.k.a * acc,
         acceleration: acc,
     }
+}
+
+/// Eigenvalues of a 4×4 matrix, sorted by real part then imaginary part; None if an
+/// entry is not finite or the QR iteration does not settle. nalgebra's
+/// `complex_eigenvalues` never returns on NaN or inf (it iterates without a bound), so
+/// every eigen-solve of a 4×4 in dicycle goes through here.
+pub fn eigenvalues4(m: &SMatrix<f64, 4, 4>) -> Option<[Complex<f64>; 4]> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let max = m.amax();
+    if max == 0.0 {
+        return Some([Complex::new(0.0, 0.0); 4]);
+    }
+    // An exact power-of-two scaling to |entries| <= 1: no intermediate can overflow.
+    let e = max.log2().ceil() as i32;
+    let schur = nalgebra::Schur::try_new(m.map(|v| ldexp(v, -e)), f64::EPSILON, 1000)?;
+    let mut ev: [Complex<f64>; 4] = schur
+        .complex_eigenvalues()
+        .map(|z| Complex::new(ldexp(z.re, e), ldexp(z.im, e)))
+        .into();
+    if !ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return None;
+    }
+    ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Some(ev)
+}
+
+/// x·2^e without overflowing on the way (2^e alone may not be representable).
+fn ldexp(mut x: f64, mut e: i32) -> f64 {
+    while e > 1000 {
+        x *= 2f64.powi(1000);
+        e -= 1000;
+    }
+    while e < -1000 {
+        x *= 2f64.powi(-1000);
+        e += 1000;
+    }
+    x * 2f64.powi(e)
 }

@@ -151,6 +151,59 @@ impl Model {
     }
 }
 
+impl Model {
+    /// Every number the dynamics and `inspect` use is finite, and the lumped planar
+    /// equivalent has a positive definite mass matrix. Parts that each pass their own
+    /// checks can still overflow together (61 kg at a centre of mass 1e308 m out) or
+    /// leave nothing to move (every mass zero). Err: a message naming the body.
+    pub fn check_numbers(&self) -> Result<(), String> {
+        let finite = |m: &super::spatial::M3| m.iter().all(|v| v.is_finite());
+        for b in &self.bodies {
+            if !(b.mass.is_finite() && b.com.iter().all(|v| v.is_finite()) && finite(&b.inertia)) {
+                return Err(format!(
+                    "body {}: its mass {} kg, centre of mass or inertia is not finite",
+                    b.name, b.mass
+                ));
+            }
+        }
+        for k in &self.links {
+            for i in [&k.inertia, &k.composite0] {
+                if !(i.mass.is_finite() && i.h.iter().all(|v| v.is_finite()) && finite(&i.i_o)) {
+                    return Err(format!(
+                        "body {}: the inertia of what joint {} carries overflows (mass {} kg, first moment {:?} kg*m); keep masses and distances so that mass*distance^2 is finite",
+                        k.body,
+                        k.joint,
+                        i.mass,
+                        [i.h.x, i.h.y, i.h.z]
+                    ));
+                }
+            }
+        }
+        let l = self.lumped();
+        let k = crate::vehicle::Constants {
+            a: l.a,
+            b: l.b,
+            c: l.c,
+        };
+        k.check(self.gravity)
+            .map_err(|e| format!("the lumped planar equivalent: {e}"))?;
+        for (what, v) in [
+            ("pendulum mass [kg]", l.pendulum_mass),
+            ("pendulum com distance [m]", l.com_distance),
+            ("pendulum com angle [rad]", l.com_angle),
+            ("M12 at theta = 0 [kg*m]", l.coupling_at_zero),
+            ("total mass [kg]", l.total_mass),
+        ] {
+            if !v.is_finite() {
+                return Err(format!(
+                    "the lumped planar equivalent: {what} = {v} is not finite"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The seed's constants for the tree: `A ẍ + B cos φ θ̈ − B sin φ θ̇² = F`,
 /// `C θ̈ + B cos φ ẍ − B g sin φ = 0`, with φ = θ + `com_angle`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
