@@ -86,9 +86,7 @@ where
         + nalgebra::allocator::Allocator<<<nalgebra::Const<R> as nalgebra::DimMin<nalgebra::Const<C>>>::Output as nalgebra::DimSub<nalgebra::U1>>::Output>,
     <nalgebra::Const<R> as nalgebra::DimMin<nalgebra::Const<C>>>::Output: nalgebra::DimSub<nalgebra::U1>,
 {
-    let Some(svd) = nalgebra::SVD::try_new(*m, false, false, f64::EPSILON, MAX_SVD_ITER) else {
-        return None;
-    };
+    let svd = nalgebra::SVD::try_new(*m, false, false, f64::EPSILON, MAX_SVD_ITER)?;
     let sv = svd.singular_values;
     let max = sv.iter().copied().fold(0.0, f64::max);
     let min = sv.iter().copied().fold(f64::INFINITY, f64::min);
@@ -224,7 +222,9 @@ fn solve(a: &M4, b: &V4, q: &M4, r: f64, fallback: bool) -> Result<Lqr, LqrError
         let Some(next) = newton_step(a, b, &qs, rs, &gain(&p)) else {
             break;
         };
-        if !(residual(a, b, &qs, rs, &next) < residual(a, b, &qs, rs, &p)) {
+        // A NaN residual stops the polish too.
+        let better = residual(a, b, &qs, rs, &next).partial_cmp(&residual(a, b, &qs, rs, &p));
+        if better != Some(std::cmp::Ordering::Less) {
             break;
         }
         p = next;
