@@ -26,7 +26,10 @@ pub enum Failure {
 
 impl From<ScenarioError> for Failure {
     fn from(e: ScenarioError) -> Self {
-        Failure::Input(e.to_string())
+        match e.is_input() {
+            true => Failure::Input(e.to_string()),
+            false => Failure::Run(e.to_string()),
+        }
     }
 }
 
