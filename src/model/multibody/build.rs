@@ -69,7 +69,12 @@ pub fn check_inertia(i: &M3) -> Result<(), String> {
     if (i - i.transpose()).iter().any(|d| d.abs() > tol) {
         return Err("inertia is not symmetric".into());
     }
-    let p = SymmetricEigen::new(0.5 * (i + i.transpose())).eigenvalues;
+    // Halves first, so entries near f64::MAX do not overflow; the iteration is capped
+    // (nalgebra's `new` loops forever on a non-finite matrix).
+    let sym = 0.5 * i + 0.5 * i.transpose();
+    let p = SymmetricEigen::try_new(sym, f64::EPSILON, 1000)
+        .ok_or_else(|| String::from("inertia: its principal moments did not converge"))?
+        .eigenvalues;
     if let Some(m) = p.iter().find(|&&m| m < -tol) {
         return Err(format!(
             "inertia is not positive semi-definite (principal moment {m} kg*m^2)"
