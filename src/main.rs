@@ -454,7 +454,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             if let Some(dir) = &out {
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
                 if plot {
-                    dicycle::report::figures::sweep_figures(&study, dir)?;
+                    dicycle::report::figures::sweep_figures(&study, dir, &summary.boundaries)?;
                 }
             }
             match format {

@@ -296,7 +296,12 @@ fn table4_boundaries_are_the_physical_ones() {
     // The fall direction flips at the trim force A·g·β.
     assert!(rel_err(b[2].at, k.a * g * beta) < 1e-9, "{:?}", b[2]);
     assert!(b[1].at > b[0].at && b[1].at < b[2].at);
-    assert_eq!((b[1].seed, b[2].seed), (Some(65.0), Some(83.0)));
+    // The seed's 65 N separates "immediate negative" from "an initial positive region":
+    // the sign of ẍ(0+); x at the fall has no seed number (docs/studies.md).
+    assert_eq!(
+        (b[0].seed, b[1].seed, b[2].seed),
+        (Some(65.0), None, Some(83.0))
+    );
 }
 
 #[test]

@@ -27,7 +27,7 @@ pub fn run_title(scenario: &Scenario) -> String {
     let drive = match scenario.control.kind {
         crate::scenario::ControlKind::Lqr => format!(
             "LQR controller to {} m/s",
-            fmt_num(scenario.control.target_speed)
+            plot::num(scenario.control.target_speed, 5)
         ),
         crate::scenario::ControlKind::None => {
             format!("F: {}", scenario.input.force.describe())

@@ -1,15 +1,32 @@
-//! Plots of runs, drawn with plotters into SVG. Text is laid out with the embedded
+//! Plots of runs, drawn with plotters into SVG and PNG. Text is laid out with the embedded
 //! DejaVu Sans (`assets/fonts/`, Bitstream Vera licence), so no system font is needed.
 //! Everything drawn comes from the same samples and run that the CSV and JSON hold.
+//!
+//! Sizes are chosen for the width the report shows a figure at (its natural width, see
+//! `report::html`): every text is at least [`MIN_TEXT_PX`] there. Colour that carries
+//! meaning always has a legend strip or a colour bar. PNGs are drawn at twice the size and
+//! averaged down 2×2, because plotters' bitmap backend does not antialias lines.
+
+mod sweep;
+
+pub use sweep::{SweepRows, write_sweep};
 
 use crate::control::SPEED_LIMIT;
 use crate::sim::{EndReason, Run, Sample};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::OnceLock;
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
+
+/// The smallest text, in CSS pixels of the SVG (plotters writes font-size = size / 1.24).
+pub const MIN_TEXT_PX: f64 = 13.0;
+/// Font sizes as plotters takes them: ticks and legends, axis names, titles.
+const TICK: f64 = 17.0;
+const DESC: f64 = 18.0;
+const TITLE: f64 = 20.0;
 
 fn font_ready() -> Result<(), String> {
     static READY: OnceLock<Result<(), String>> = OnceLock::new();
@@ -19,6 +36,268 @@ fn font_ready() -> Result<(), String> {
                 .map_err(|_| "the embedded font is not a valid TrueType file".to_string())
         })
         .clone()
+}
+
+/// Scale of one drawing: 1 for SVG, 2 for the supersampled PNG.
+#[derive(Clone, Copy)]
+struct Sc(f64);
+
+impl Sc {
+    fn px(self, v: f64) -> u32 {
+        (v * self.0).round() as u32
+    }
+    fn font(self, size: f64) -> FontDesc<'static> {
+        (FAMILY, size * self.0).into_font()
+    }
+    fn stroke(self, color: RGBColor, w: f64) -> ShapeStyle {
+        color.stroke_width(self.px(w).max(1))
+    }
+}
+
+/// A drawing for any plotters backend, so that one drawing gives both files.
+trait Figure {
+    const SIZE: (u32, u32);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        sc: Sc,
+    ) -> Result<(), String>;
+}
+
+/// Writes `DIR/<stem>.svg` and `DIR/<stem>.png` from one figure.
+fn write_figure<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<(), String> {
+    let mut svg = String::new();
+    fig.draw(
+        SVGBackend::with_string(&mut svg, F::SIZE).into_drawing_area(),
+        Sc(1.0),
+    )?;
+    let path = dir.join(format!("{stem}.svg"));
+    std::fs::write(&path, &svg).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    let (w, h) = F::SIZE;
+    let mut big = vec![255u8; (4 * w * h * 3) as usize];
+    fig.draw(
+        BitMapBackend::with_buffer(&mut big, (2 * w, 2 * h)).into_drawing_area(),
+        Sc(2.0),
+    )?;
+    let small = downsample2(&big, w, h);
+    let path = dir.join(format!("{stem}.png"));
+    let shown = path.display();
+    let mut png = BitMapBackend::new(&path, F::SIZE);
+    png.blit_bitmap((0, 0), F::SIZE, &small)
+        .and_then(|_| png.present())
+        .map_err(|e| format!("{shown}: cannot write: {e}"))
+}
+
+/// Averages each 2×2 block of an RGB image of (2w × 2h) pixels into one.
+pub fn downsample2(big: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let (w, h) = (w as usize, h as usize);
+    let mut out = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let at = |dx: usize, dy: usize| {
+                    u32::from(big[((2 * y + dy) * 2 * w + 2 * x + dx) * 3 + c])
+                };
+                let sum = at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1);
+                out[(y * w + x) * 3 + c] = ((sum + 2) / 4) as u8;
+            }
+        }
+    }
+    out
+}
+
+/// A number for a title or a label: at most `sig` significant digits, no trailing zeros,
+/// never "-0".
+pub fn num(v: f64, sig: i32) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            v.to_string()
+        };
+    }
+    let digits = (sig - 1 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Tick labels for an axis spanning `lo..hi`: the decimals a tick step needs (plotters
+/// steps by at least a twentieth of the span), trailing zeros dropped, "0" not "-0.0".
+fn ticks(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let step = ((hi - lo) / 20.0).abs().max(1e-12);
+    let digits = (-(step.log10().floor()) as i32).clamp(0, 9) as usize;
+    move |v: &f64| {
+        let s = format!("{v:.digits$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &s
+        };
+        if s.trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
+}
+
+/// The title, centred in a strip on top and broken after commas to fit the width;
+/// returns the area under it.
+fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    sc: Sc,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    let (w, _) = root.dim_in_pixel();
+    let style = sc
+        .font(TITLE)
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    let mut lines: Vec<String> = vec![];
+    for part in title.split_inclusive(", ") {
+        if let Some(last) = lines.last_mut() {
+            let joined = format!("{last}{part}");
+            let (tw, _) = root.estimate_text_size(&joined, &style).map_err(err)?;
+            if tw + sc.px(24.0) <= w {
+                *last = joined;
+                continue;
+            }
+        }
+        lines.push(part.to_string());
+    }
+    let line = sc.px(26.0);
+    let (top, rest) = root.split_vertically(sc.px(8.0) + line * lines.len() as u32);
+    for (i, l) in lines.iter().enumerate() {
+        let y = sc.px(4.0) + line * i as u32 + line / 2;
+        top.draw(&Text::new(
+            l.trim_end().to_string(),
+            (w as i32 / 2, y as i32),
+            style.clone(),
+        ))
+        .map_err(err)?;
+    }
+    Ok(rest)
+}
+
+/// A colour ramp from dark indigo through blue, teal and green to orange: every colour
+/// is dark enough to see on white, and neighbours differ.
+pub fn ramp(u: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (50.0, 20.0, 120.0),
+        (30.0, 100.0, 210.0),
+        (0.0, 150.0, 140.0),
+        (110.0, 160.0, 20.0),
+        (225.0, 120.0, 0.0),
+    ];
+    let u = if u.is_finite() {
+        u.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let f = u * (STOPS.len() - 1) as f64;
+    let i = (f.floor() as usize).min(STOPS.len() - 2);
+    let t = f - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |p: f64, q: f64| (p + (q - p) * t).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// How one legend entry is drawn.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line(RGBColor),
+    Dashed(RGBColor),
+    Dot(RGBColor),
+    Ring(RGBColor),
+}
+
+/// A legend as a strip of entries laid out left to right, wrapping, outside the plot.
+fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(Mark, String)],
+    sc: Sc,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    let (w, _) = area.dim_in_pixel();
+    let font = sc.font(TICK);
+    let row = sc.px(24.0) as i32;
+    let (mut x, mut y) = (sc.px(70.0) as i32, sc.px(12.0) as i32);
+    for (mark, label) in entries {
+        let (tw, _) = area
+            .estimate_text_size(label, &TextStyle::from(font.clone()))
+            .map_err(err)?;
+        let need = sc.px(34.0) as i32 + tw as i32;
+        if x + need > w as i32 && x > sc.px(70.0) as i32 {
+            x = sc.px(70.0) as i32;
+            y += row;
+        }
+        let (a, b) = ((x, y), (x + sc.px(24.0) as i32, y));
+        let mid = (x + sc.px(12.0) as i32, y);
+        match *mark {
+            Mark::Line(c) => area.draw(&PathElement::new(vec![a, b], sc.stroke(c, 2.5))),
+            Mark::Dashed(c) => {
+                let dash = sc.px(5.0) as i32;
+                area.draw(&PathElement::new(
+                    vec![a, (a.0 + dash, y)],
+                    sc.stroke(c, 1.5),
+                ))
+                .and_then(|_| {
+                    area.draw(&PathElement::new(
+                        vec![(a.0 + 2 * dash, y), (a.0 + 3 * dash, y)],
+                        sc.stroke(c, 1.5),
+                    ))
+                })
+            }
+            Mark::Dot(c) => area.draw(&Circle::new(mid, sc.px(4.5), c.filled())),
+            Mark::Ring(c) => area.draw(&Circle::new(mid, sc.px(5.0), sc.stroke(c, 1.5))),
+        }
+        .map_err(err)?;
+        let style = font
+            .clone()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        area.draw(&Text::new(
+            label.clone(),
+            (x + sc.px(30.0) as i32, y),
+            style,
+        ))
+        .map_err(err)?;
+        x += need + sc.px(18.0) as i32;
+    }
+    Ok(())
+}
+
+/// The rows a legend strip of `entries` needs at width `w` (for sizing it).
+fn legend_rows(entries: &[(Mark, String)], w: u32) -> u32 {
+    // About 0.6 em per character at TICK / 1.24 px.
+    let ch = 0.6 * TICK / 1.24;
+    let mut rows = 1;
+    let mut x = 70.0;
+    for (_, label) in entries {
+        let need = 34.0 + label.chars().count() as f64 * ch + 18.0;
+        if x + need > f64::from(w) && x > 70.0 {
+            rows += 1;
+            x = 70.0;
+        }
+        x += need;
+    }
+    rows
 }
 
 /// One stacked panel: a label with its units and the value per sample.
@@ -45,37 +324,19 @@ const TRACE_COLORS: [RGBColor; 5] = [
     RGBColor(0, 140, 160),
 ];
 
-/// A drawing for any plotters backend, so that one drawing gives both files.
-trait Figure {
-    const SIZE: (u32, u32);
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String>;
-}
-
-/// Writes `DIR/<stem>.svg` and `DIR/<stem>.png` from one figure.
-fn write_figure<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<(), String> {
-    let mut svg = String::new();
-    fig.draw(SVGBackend::with_string(&mut svg, F::SIZE).into_drawing_area())?;
-    let path = dir.join(format!("{stem}.svg"));
-    std::fs::write(&path, &svg).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-    let path = dir.join(format!("{stem}.png"));
-    fig.draw(BitMapBackend::new(&path, F::SIZE).into_drawing_area())
-}
-
 struct Traces<'a> {
     title: &'a str,
     traces: &'a [Trace<'a>],
 }
 
 impl Figure for Traces<'_> {
-    const SIZE: (u32, u32) = (900, 860);
+    const SIZE: (u32, u32) = (900, 900);
     fn draw<DB: DrawingBackend>(
         &self,
         root: DrawingArea<DB, plotters::coord::Shift>,
+        sc: Sc,
     ) -> Result<(), String> {
-        draw_traces(root, self.title, self.traces)
+        draw_traces(root, self.title, self.traces, sc)
     }
 }
 
@@ -90,12 +351,42 @@ pub fn write_traces(
     write_figure(dir, stem, &Traces { title, traces })
 }
 
-/// x, θ and ẋ against time on stacked panels, each labelled with its units, with each
-/// fall marked and the 20 km/h limit on the speed panel.
+/// The legend entries of a trajectory plot: each run's colour, name and how it ended.
+fn trace_entries(traces: &[Trace<'_>]) -> Vec<(Mark, String)> {
+    traces
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let color = TRACE_COLORS[k % TRACE_COLORS.len()];
+            let who = if t.label.is_empty() {
+                String::new()
+            } else {
+                format!("{}: ", t.label)
+            };
+            let end = t.run.end.reason.name();
+            let dashed = matches!(
+                t.run.end.reason,
+                EndReason::FellForward | EndReason::FellBackward
+            );
+            let text = format!("{who}{end} at t = {:.4} s", t.run.end.t);
+            let text = if dashed {
+                format!("{text} (dashed)")
+            } else {
+                text
+            };
+            (Mark::Line(color), text)
+        })
+        .collect()
+}
+
+/// x, θ and ẋ against time on stacked panels, each labelled with its units; a legend strip
+/// above them names each run and its end (a fall is also a dashed line), and the speed
+/// panel has the 20 km/h limit.
 fn draw_traces<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     traces: &[Trace<'_>],
+    sc: Sc,
 ) -> Result<(), String> {
     font_ready()?;
     let limit = format!("20 km/h = {:.4} m/s", SPEED_LIMIT);
@@ -123,8 +414,13 @@ fn draw_traces<DB: DrawingBackend>(
         .fold(1e-9, f64::max);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
     root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, (FAMILY, 15).into_font()).map_err(err)?;
-    let areas = root.split_evenly((panels.len(), 1));
+    let root = titled(&root, title, sc)?;
+    let entries = trace_entries(traces);
+    let rows = legend_rows(&entries, Traces::SIZE.0);
+    let (strip, body) = root.split_vertically(sc.px(10.0 + 24.0 * f64::from(rows)));
+    legend_strip(&strip, &entries, sc)?;
+    let areas = body.split_evenly((panels.len(), 1));
+    let fx = ticks(0.0, t_end);
     for (i, (area, p)) in areas.iter().zip(&panels).enumerate() {
         let (mut lo, mut hi) = traces
             .iter()
@@ -146,15 +442,23 @@ fn draw_traces<DB: DrawingBackend>(
         let (lo, hi) = (lo - pad, hi + pad);
         let last = i + 1 == panels.len();
         let mut chart = ChartBuilder::on(area)
-            .margin(8)
-            .x_label_area_size(if last { 40 } else { 18 })
-            .y_label_area_size(70)
+            .margin(sc.px(8.0))
+            .margin_right(sc.px(20.0))
+            .x_label_area_size(sc.px(if last { 50.0 } else { 28.0 }))
+            .y_label_area_size(sc.px(80.0))
             .build_cartesian_2d(0.0..t_end, lo..hi)
             .map_err(err)?;
+        let fy = ticks(lo, hi);
         let mut mesh = chart.configure_mesh();
         mesh.y_desc(p.label)
-            .label_style((FAMILY, 13))
-            .axis_desc_style((FAMILY, 15));
+            .label_style(sc.font(TICK))
+            .axis_desc_style(sc.font(DESC))
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .y_labels(6)
+            .set_all_tick_mark_size(sc.px(4.0))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(sc.px(1.0)))
+            .light_line_style(RGBColor(240, 240, 240).stroke_width(sc.px(1.0)));
         if last {
             mesh.x_desc("t [s]");
         }
@@ -162,14 +466,9 @@ fn draw_traces<DB: DrawingBackend>(
         for (k, t) in traces.iter().enumerate() {
             let color = TRACE_COLORS[k % TRACE_COLORS.len()];
             let values: Vec<(f64, f64)> = t.samples.iter().map(|s| (s.t, (p.value)(s))).collect();
-            let series = chart
-                .draw_series(LineSeries::new(values, color.stroke_width(2)))
+            chart
+                .draw_series(LineSeries::new(values, sc.stroke(color, 2.0)))
                 .map_err(err)?;
-            if !t.label.is_empty() {
-                series.label(t.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
             if matches!(
                 t.run.end.reason,
                 EndReason::FellForward | EndReason::FellBackward
@@ -178,327 +477,72 @@ fn draw_traces<DB: DrawingBackend>(
                 chart
                     .draw_series(DashedLineSeries::new(
                         [(tf, lo), (tf, hi)],
-                        4,
-                        4,
-                        color.stroke_width(1),
+                        sc.px(4.0),
+                        sc.px(4.0),
+                        sc.stroke(color, 1.0),
                     ))
                     .map_err(err)?;
-                if i == 0 {
-                    let who = if t.label.is_empty() {
-                        String::new()
-                    } else {
-                        format!("{}: ", t.label)
-                    };
-                    chart
-                        .draw_series(std::iter::once(Text::new(
-                            format!("{who}{} at t = {:.4} s", t.run.end.reason.name(), tf),
-                            (0.3 * t_end, hi - (0.5 + 1.4 * k as f64) * pad),
-                            (FAMILY, 13).into_font().color(&color),
-                        )))
-                        .map_err(err)?;
-                }
             }
         }
         for (v, caption) in lines {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(0.0, *v), (t_end, *v)],
-                    6,
-                    4,
-                    RED.stroke_width(1),
+                    sc.px(6.0),
+                    sc.px(4.0),
+                    sc.stroke(RED, 1.0),
                 ))
                 .map_err(err)?;
             if !caption.is_empty() {
+                let style = sc
+                    .font(TICK)
+                    .color(&RED)
+                    .pos(Pos::new(HPos::Left, VPos::Bottom));
                 chart
                     .draw_series(std::iter::once(Text::new(
                         caption.clone(),
                         (0.01 * t_end, *v),
-                        (FAMILY, 12).into_font().color(&RED),
+                        style,
                     )))
                     .map_err(err)?;
             }
         }
-        if traces.iter().any(|t| !t.label.is_empty()) && i == 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font((FAMILY, 13))
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()
-                .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn downsampling_averages_each_block() {
+        // A 2×2 image of one black and three white pixels becomes one light grey pixel.
+        let big = [0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255];
+        assert_eq!(downsample2(&big, 1, 1), vec![191, 191, 191]);
+    }
+
+    #[test]
+    fn numbers_are_rounded_and_never_negative_zero() {
+        assert_eq!(num(20.0 / 3.6, 5), "5.5556");
+        assert_eq!(num(-0.0, 5), "0");
+        assert_eq!(num(-1e-9, 3), "-0.000000001");
+        assert_eq!(num(280.0, 5), "280");
+        let f = ticks(-0.2, 0.3);
+        assert_eq!(f(&-0.0), "0");
+        assert_eq!(f(&-0.00001), "0");
+        assert_eq!(f(&-0.2), "-0.2");
+        assert_eq!(f(&0.25), "0.25");
+        assert_eq!(ticks(-1.0, 3.7)(&0.5), "0.5");
+    }
+
+    #[test]
+    fn the_ramp_has_no_pale_colours() {
+        for i in 0..=20 {
+            let RGBColor(r, g, b) = ramp(f64::from(i) / 20.0);
+            let luma = 0.299 * f64::from(r) + 0.587 * f64::from(g) + 0.114 * f64::from(b);
+            assert!(luma < 160.0, "{i}: {r},{g},{b} is too pale on white");
         }
     }
-    root.present().map_err(err)?;
-    Ok(())
-}
-
-/// The rows of a sweep's `variants.csv`, as the plots read them.
-pub struct SweepRows<'a> {
-    pub name: &'a str,
-    pub header: &'a [String],
-    pub rows: &'a [Vec<String>],
-    /// Varied numeric keys, in study order (the last varies fastest).
-    pub axes: &'a [String],
-    /// The plotted output (the objective's, else `end.x`) and its units.
-    pub metric: &'a str,
-    pub unit: &'a str,
-    /// Units of each axis.
-    pub axis_units: &'a [String],
-    /// Whether the objective maximises the output (the best point is its largest).
-    pub maximize: bool,
-}
-
-impl SweepRows<'_> {
-    fn col(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|c| c == name)
-    }
-}
-
-struct SweepFigure<'a>(&'a SweepRows<'a>);
-struct HeatFigure<'a>(&'a SweepRows<'a>);
-
-impl Figure for SweepFigure<'_> {
-    const SIZE: (u32, u32) = (900, 600);
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        draw_sweep(root, self.0)
-    }
-}
-
-impl Figure for HeatFigure<'_> {
-    const SIZE: (u32, u32) = (900, 700);
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        draw_heat(root, self.0)
-    }
-}
-
-/// Distance (or the objective) against the fastest-varying key (seed Fig. 12–14), one
-/// series per value of the slower key; infeasible variants hollow, the best labelled.
-/// Two keys also get a heat map. Returns the files written.
-pub fn write_sweep(dir: &Path, s: &SweepRows<'_>) -> Result<Vec<String>, String> {
-    font_ready()?;
-    write_figure(dir, "sweep", &SweepFigure(s))?;
-    let mut written = vec!["sweep.svg".to_string(), "sweep.png".to_string()];
-    if s.axes.len() == 2 {
-        write_figure(dir, "heatmap", &HeatFigure(s))?;
-        written.extend(["heatmap.svg".to_string(), "heatmap.png".to_string()]);
-    }
-    Ok(written)
-}
-
-struct Point {
-    x: f64,
-    series: f64,
-    value: f64,
-    feasible: bool,
-}
-
-fn points(s: &SweepRows<'_>) -> Result<Vec<Point>, String> {
-    let x_key = s
-        .axes
-        .last()
-        .ok_or("a sweep plot needs a varied numeric key")?;
-    let xc = s.col(x_key).ok_or("no column for the varied key")?;
-    let sc = (s.axes.len() >= 2)
-        .then(|| s.col(&s.axes[s.axes.len() - 2]))
-        .flatten();
-    let vc = s.col(s.metric).ok_or("no column for the plotted output")?;
-    let fc = s.col("feasible").ok_or("no feasible column")?;
-    Ok(s.rows
-        .iter()
-        .filter_map(|r| {
-            Some(Point {
-                x: r[xc].parse().ok()?,
-                series: sc.map_or(Some(0.0), |c| r[c].parse().ok())?,
-                value: r[vc].parse().ok()?,
-                feasible: r[fc] == "true",
-            })
-        })
-        .collect())
-}
-
-fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
-    let pad = ((hi - lo) * 0.05).max(1e-9);
-    (lo - pad, hi + pad)
-}
-
-fn draw_sweep<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    s: &SweepRows<'_>,
-) -> Result<(), String> {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
-    let pts = points(s)?;
-    let x_key = s.axes.last().expect("checked in points");
-    let (x0, x1) = range(pts.iter().map(|p| p.x));
-    let (y0, y1) = range(pts.iter().map(|p| p.value));
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(s.name, (FAMILY, 16))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(format!(
-            "{x_key} [{}]",
-            s.axis_units.last().map_or("", |u| u)
-        ))
-        .y_desc(format!("{} [{}]", s.metric, s.unit))
-        .label_style((FAMILY, 12))
-        .axis_desc_style((FAMILY, 14))
-        .draw()
-        .map_err(err)?;
-    let mut series: Vec<f64> = pts.iter().map(|p| p.series).collect();
-    series.sort_by(f64::total_cmp);
-    series.dedup();
-    for (k, sv) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let line: Vec<(f64, f64)> = pts
-            .iter()
-            .filter(|p| p.series == *sv)
-            .map(|p| (p.x, p.value))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(line, color.stroke_width(1)))
-            .map_err(err)?;
-        chart
-            .draw_series(pts.iter().filter(|p| p.series == *sv).map(|p| {
-                let style = if p.feasible {
-                    color.filled()
-                } else {
-                    RED.stroke_width(1)
-                };
-                Circle::new((p.x, p.value), 3, style)
-            }))
-            .map_err(err)?;
-    }
-    let sign = if s.maximize { 1.0 } else { -1.0 };
-    if let Some(best) = pts
-        .iter()
-        .filter(|p| p.feasible)
-        .max_by(|a, b| (sign * a.value).total_cmp(&(sign * b.value)))
-    {
-        chart
-            .draw_series([Circle::new((best.x, best.value), 7, BLACK.stroke_width(2))])
-            .map_err(err)?;
-        let slow = (s.axes.len() >= 2)
-            .then(|| format!(", {} = {}", s.axes[s.axes.len() - 2], best.series));
-        chart
-            .draw_series(std::iter::once(Text::new(
-                format!(
-                    "best feasible: {} = {:.4} {} at {} = {}{}",
-                    s.metric,
-                    best.value,
-                    s.unit,
-                    x_key,
-                    best.x,
-                    slow.unwrap_or_default()
-                ),
-                (x0 + 0.02 * (x1 - x0), y1 - 0.04 * (y1 - y0)),
-                (FAMILY, 13).into_font(),
-            )))
-            .map_err(err)?;
-    }
-    chart
-        .draw_series(std::iter::once(Text::new(
-            "filled: feasible, red ring: infeasible",
-            (x0 + 0.02 * (x1 - x0), y1 - 0.09 * (y1 - y0)),
-            (FAMILY, 12).into_font().color(&RED),
-        )))
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
-}
-
-/// The 2-parameter grid as a heat map of the plotted output; infeasible cells grey.
-fn draw_heat<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    s: &SweepRows<'_>,
-) -> Result<(), String> {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
-    let pts = points(s)?;
-    let mut xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
-    let mut ys: Vec<f64> = pts.iter().map(|p| p.series).collect();
-    for v in [&mut xs, &mut ys] {
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-    }
-    let half = |v: &[f64]| {
-        if v.len() > 1 {
-            0.5 * (v[1] - v[0])
-        } else {
-            0.5
-        }
-    };
-    let (hx, hy) = (half(&xs), half(&ys));
-    let (x0, x1) = (xs[0] - hx, xs[xs.len() - 1] + hx);
-    let (y0, y1) = (ys[0] - hy, ys[ys.len() - 1] + hy);
-    let (v0, v1) = pts
-        .iter()
-        .filter(|p| p.feasible)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.value), b.max(p.value))
-        });
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: {} [{}], grey = infeasible", s.name, s.metric, s.unit),
-            (FAMILY, 16),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    let n = s.axes.len();
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(format!("{} [{}]", s.axes[n - 1], s.axis_units[n - 1]))
-        .y_desc(format!("{} [{}]", s.axes[n - 2], s.axis_units[n - 2]))
-        .label_style((FAMILY, 12))
-        .axis_desc_style((FAMILY, 14))
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(pts.iter().map(|p| {
-            let color = if p.feasible && v1 > v0 {
-                let u = ((p.value - v0) / (v1 - v0)).clamp(0.0, 1.0);
-                // dark blue → yellow
-                RGBColor(
-                    (30.0 + 225.0 * u) as u8,
-                    (30.0 + 190.0 * u) as u8,
-                    (120.0 * (1.0 - u)) as u8,
-                )
-            } else if p.feasible {
-                RGBColor(30, 30, 120)
-            } else {
-                RGBColor(200, 200, 200)
-            };
-            Rectangle::new(
-                [(p.x - hx, p.series - hy), (p.x + hx, p.series + hy)],
-                color.filled(),
-            )
-        }))
-        .map_err(err)?;
-    chart
-        .draw_series(std::iter::once(Text::new(
-            format!("dark {v0:.3} {} … yellow {v1:.3} {}", s.unit, s.unit),
-            (x0 + 0.02 * (x1 - x0), y1 - 0.05 * (y1 - y0)),
-            (FAMILY, 13).into_font().color(&WHITE),
-        )))
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
 }

@@ -4,6 +4,7 @@
 
 use super::Failure;
 use crate::output::{self, plot};
+use crate::study::classify::Boundary;
 use crate::study::{Study, Target, select::Metric};
 use std::path::Path;
 
@@ -27,8 +28,13 @@ pub fn read_variants(dir: &Path) -> Result<(Vec<String>, Vec<Vec<String>>), Fail
 }
 
 /// Draws the study's figures into `dir` and returns their file names
-/// (`sweep.svg`, `heatmap.svg`, `comparison.svg` and their PNGs).
-pub fn sweep_figures(study: &Study, dir: &Path) -> Result<Vec<String>, Failure> {
+/// (`sweep.svg`, `heatmap.svg`, `comparison.svg` and their PNGs). `boundaries` are the
+/// located Table 4 boundaries, dashed on the plot.
+pub fn sweep_figures(
+    study: &Study,
+    dir: &Path,
+    boundaries: &[Boundary],
+) -> Result<Vec<String>, Failure> {
     let (header, rows) = read_variants(dir)?;
     let numeric: Vec<_> = study
         .axes
@@ -55,6 +61,15 @@ pub fn sweep_figures(study: &Study, dir: &Path) -> Result<Vec<String>, Failure> 
     } else {
         &study.name
     };
+    let marks: Vec<(f64, String)> = boundaries
+        .iter()
+        .map(|b| {
+            let seed = b
+                .seed
+                .map_or(String::new(), |v| format!(" (seed {v} {})", units[0]));
+            (b.at, format!("{}{seed}", b.indicator.describe()))
+        })
+        .collect();
     plot::write_sweep(
         dir,
         &plot::SweepRows {
@@ -65,7 +80,9 @@ pub fn sweep_figures(study: &Study, dir: &Path) -> Result<Vec<String>, Failure> 
             metric: metric.path(),
             unit: metric.dim().si_unit(),
             axis_units: &units,
+            objective: study.objective.is_some(),
             maximize: study.objective.is_none_or(|o| o.maximize),
+            boundaries: &marks,
         },
     )
     .map_err(Failure::Run)

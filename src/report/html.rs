@@ -5,22 +5,33 @@ use super::{Cell, Section};
 use crate::output::animate::{PLAYER_CSS, PLAYER_JS, escape};
 use std::fmt::Write as _;
 
+/// The widest the page's content gets, in CSS pixels (body max-width, content box).
+pub const CONTENT_PX: u32 = 1100;
+
+/// The width a figure of natural width `svg_width` is shown at on a screen wide enough for
+/// the page: figures sit one per row at their natural size, shrunk only to fit the content.
+pub fn figure_display_width(svg_width: u32) -> u32 {
+    svg_width.min(CONTENT_PX)
+}
+
 const STYLE: &str = "
-body { font-family: sans-serif; color: #2e3440; margin: 0 auto; max-width: 72em; padding: 1em 2em 4em; line-height: 1.4; }
+body { font-family: sans-serif; color: #2e3440; margin: 0 auto; max-width: 1100px; padding: 1em 2em 4em; line-height: 1.4; }
 h1 { margin-bottom: 0.2em; }
 h2 { border-bottom: 2px solid #d8dee9; padding-bottom: 0.2em; margin-top: 2.2em; }
 nav ol { columns: 2; }
 .setup { background: #eceff4; padding: 0.5em 0.8em; border-radius: 4px; }
 pre { background: #2e3440; color: #eceff4; padding: 0.6em 0.8em; border-radius: 4px; overflow-x: auto; }
+.wide { overflow-x: auto; }
+@media (max-width: 600px) { body { padding: 0.5em 0.8em 3em; } nav ol { columns: 1; } }
 table { border-collapse: collapse; margin: 0.8em 0 1.2em; font-size: 0.92em; }
 caption { text-align: left; font-weight: bold; padding-bottom: 0.3em; }
 th, td { border: 1px solid #d8dee9; padding: 0.25em 0.5em; vertical-align: top; }
 th { background: #e5e9f0; }
 td.num { text-align: right; font-family: monospace; white-space: nowrap; }
 td.seed { background: #fdf6e3; }
-.figs { display: grid; grid-template-columns: repeat(auto-fill, minmax(32em, 1fr)); gap: 1em; }
+.figs { display: flex; flex-direction: column; gap: 1.2em; }
 figure { margin: 0; }
-figure img { max-width: 100%; border: 1px solid #e5e9f0; }
+figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e5e9f0; }
 figcaption { font-size: 0.9em; color: #4c566a; }
 ";
 
@@ -40,7 +51,7 @@ pub fn page(sections: &[Section]) -> String {
     let mut s = String::new();
     let _ = write!(
         s,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>dicycle report: the Human Transporter study reproduced</title>\n<style>{STYLE}\n{PLAYER_CSS}</style>\n</head>\n<body>\n"
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>dicycle report: the Human Transporter study reproduced</title>\n<style>{STYLE}\n{PLAYER_CSS}</style>\n</head>\n<body>\n"
     );
     let _ = write!(
         s,
@@ -76,7 +87,11 @@ pub fn page(sections: &[Section]) -> String {
         }
         s.push_str("</code></pre>\n");
         for t in &sec.tables {
-            let _ = writeln!(s, "<table>\n<caption>{}</caption>", escape(&t.caption));
+            let _ = writeln!(
+                s,
+                "<div class=\"wide\"><table>\n<caption>{}</caption>",
+                escape(&t.caption)
+            );
             s.push_str("<thead><tr>");
             for h in &t.head {
                 let _ = write!(s, "<th>{}</th>", escape(h));
@@ -89,7 +104,7 @@ pub fn page(sections: &[Section]) -> String {
                 }
                 s.push_str("</tr>\n");
             }
-            s.push_str("</tbody>\n</table>\n");
+            s.push_str("</tbody>\n</table></div>\n");
         }
         for n in &sec.notes {
             let _ = writeln!(s, "<p>{}</p>", escape(n));
@@ -111,4 +126,19 @@ pub fn page(sections: &[Section]) -> String {
     }
     let _ = write!(s, "<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn figures_are_shown_one_per_row_at_natural_size() {
+        // figure_display_width holds only while the page's CSS says the same.
+        assert!(STYLE.contains(&format!("max-width: {CONTENT_PX}px")));
+        assert!(STYLE.contains(".figs { display: flex; flex-direction: column;"));
+        assert!(STYLE.contains("figure img { display: block; max-width: 100%; height: auto;"));
+        assert_eq!(figure_display_width(900), 900);
+        assert_eq!(figure_display_width(2000), CONTENT_PX);
+    }
 }

@@ -8,7 +8,7 @@
 //! (bundled files) -> (runs, sweeps, optimum) -> (DIR/<id>/*) -> (sections) -> index.html
 
 pub mod figures;
-mod html;
+pub mod html;
 
 use crate::bundled::{self, Bundled};
 use crate::output::{self, animate};
@@ -320,7 +320,7 @@ fn run_sweep(out: &Path, path: &str) -> Result<(Study, Json, Csv, Vec<String>), 
     let json_path = dir.join("summary.json");
     std::fs::write(&json_path, format!("{:#}\n", summary.to_json()))
         .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", json_path.display())))?;
-    let files = figures::sweep_figures(&st, &dir)?;
+    let files = figures::sweep_figures(&st, &dir, &summary.boundaries)?;
     let figs = files
         .into_iter()
         .filter(|f| f.ends_with(".svg"))

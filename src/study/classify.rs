@@ -18,7 +18,7 @@ pub fn class_of(r: &Run) -> &'static str {
     } else if r.end.x < 0.0 {
         "forward_then_reverse" // seed "65–83 N": an initial positive region, then negative
     } else {
-        "forward_fall_ahead" // moves forward and is ahead of the start when the rider falls forward
+        "forward_fall_ahead" // seed 65–83 N too: forward, and ahead of the start at the fall
     }
 }
 
@@ -48,15 +48,61 @@ impl Indicator {
         }
     }
 
-    /// The seed's number for this boundary, if it gives one (Table 4 and the abstract:
-    /// "positive forward displacement … between 65 N and 82 N", backward above ~83 N).
+    /// The seed's number for this boundary, if it gives one. The seed's Table 4 puts
+    /// "an immediate negative exponential" below 65 N and "a negative exponential with an
+    /// initial positive region" above it: x ends negative on both sides, so what changes at
+    /// its 65 N is whether x starts forward, the sign of ẍ(0+) (docs/studies.md). Its 83 N
+    /// is where θ "immediately became negative": the fall turns backward. The sign of x at
+    /// the fall splits the seed's 65–83 N class and has no number there.
     pub fn seed(self) -> Option<f64> {
         match self {
-            Indicator::StartXddot => None,
-            Indicator::EndX => Some(65.0),
+            Indicator::StartXddot => Some(65.0),
+            Indicator::EndX => None,
             Indicator::FallDirection => Some(83.0),
         }
     }
+
+    /// What changes at this boundary, as a plot or a warning says it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Indicator::StartXddot => "ẍ(0+) changes sign",
+            Indicator::EndX => "x at the fall changes sign",
+            Indicator::FallDirection => "the fall turns backward",
+        }
+    }
+}
+
+/// Warnings for the Table 4 boundaries that the study exists to find but that lie outside
+/// its range (no grid transition of that indicator was seen).
+pub fn missing_boundaries(study: &Study, found: &[Boundary]) -> Vec<String> {
+    let Some(axis) = study.axes.first() else {
+        return vec![];
+    };
+    if !study.classify.is_some_and(|c| c.boundaries) || axis.values.is_empty() {
+        return vec![];
+    }
+    let (lo, hi) = (axis.values[0], axis.values[axis.values.len() - 1]);
+    let unit = match axis.target {
+        super::Target::Param(p) => p.dim().si_unit(),
+        super::Target::Model => "",
+    };
+    Indicator::ALL
+        .iter()
+        .filter(|i| !found.iter().any(|b| b.indicator == **i))
+        .map(|i| {
+            let seed = i
+                .seed()
+                .map_or(String::new(), |v| format!(" (the seed's {v} {unit} boundary)"));
+            let step = axis.range.as_ref().map_or((hi - lo) / 100.0, |r| r.step);
+            format!(
+                "where {}{seed} lies outside {} = {lo} … {hi} {unit}: no variant in the range changes it; widen the range, e.g. --set vary.{}=FROM:TO:{}",
+                i.describe(),
+                axis.key,
+                axis.key,
+                step,
+            )
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
