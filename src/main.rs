@@ -176,7 +176,8 @@ enum ControlCmd {
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
-    /// The largest push (0.2 s at t = 5 s by default) the controlled rider survives, by bisection.
+    /// The largest push (0.2 s at t = 5 s by default), forward and backward, after which the
+    /// controlled rider stays up and within 20 km/h, by bisection.
     PushLimit {
         #[command(flatten)]
         common: ScenarioArgs,
@@ -256,18 +257,37 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                     ("stop.t_end", "15"),
                 ],
             )?;
-            let limit = cs::push_limit(&scenario)?;
+            let limits = cs::push_limits(&scenario)?;
             let json = serde_json::json!({
-                "push_limit": limit,
-                "units": {"push_limit.force": "N", "push_limit.t0": "s", "push_limit.duration": "s"},
+                "push_limits": limits,
+                "units": {"t0": "s", "duration": "s", "speed_limit": "m/s", "forward.force": "N", "forward.max_speed": "m/s", "backward.force": "N", "backward.max_speed": "m/s"},
                 "version": dicycle::VERSION,
             });
             match format {
                 Format::Json => println!("{json:#}"),
-                _ => println!(
-                    "largest push survived: {:.6} N for {} s at t = {} s; 10% more falls: {}",
-                    limit.force, limit.duration, limit.t0, limit.falls_at_110_percent
-                ),
+                _ => {
+                    println!(
+                        "push of {} s at t = {} s; survived = stays up and within 20 km/h ({:.4} m/s)",
+                        limits.duration, limits.t0, limits.speed_limit
+                    );
+                    for (name, l) in [("forward", limits.forward), ("backward", limits.backward)] {
+                        println!(
+                            "{name:<8} (F {}) largest survived {:.6} N (max speed {:.4} m/s); more: {}",
+                            if l.direction > 0.0 {
+                                "> 0, +x"
+                            } else {
+                                "< 0, -x"
+                            },
+                            l.force,
+                            l.max_speed,
+                            if l.limited_by == "fall" {
+                                "the rider falls"
+                            } else {
+                                "the ride passes 20 km/h"
+                            }
+                        );
+                    }
+                }
             }
         }
         ControlCmd::Robustness {
@@ -450,7 +470,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 sweep::SweepError::Input(m) => Failure::Input(m),
                 sweep::SweepError::Io(m) => Failure::Run(m),
             })?;
-            let json = summary.to_json();
+            let units = sweep::column_units(&study);
+            let mut json = summary.to_json();
+            json["units"] = units.clone().into();
+            for w in dicycle::study::classify::missing_boundaries(&study, &summary.boundaries) {
+                eprintln!("warning: {w}");
+            }
             if let Some(dir) = &out {
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
                 if plot {
@@ -461,7 +486,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 Format::Json => println!("{json:#}"),
                 Format::Table | Format::Csv => print!(
                     "{}",
-                    output::sweep_table(&study.name, &json, started.elapsed())
+                    output::sweep_table(&study.name, &json, &units, started.elapsed())
                 ),
             }
         }
@@ -480,12 +505,19 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 ..Default::default()
             };
             let opt = optimize::optimize(&study, &settings)?;
-            let json = opt.to_json(&study);
+            let mut json = opt.to_json(&study);
+            let mut units = sweep::column_units(&study);
+            let objective = study
+                .objective
+                .map_or(("", ""), |o| (o.metric.path(), o.metric.dim().si_unit()));
+            units.insert("improvement".into(), objective.1.into());
+            json["units"] = units.clone().into();
             match format {
                 Format::Json => println!("{json:#}"),
-                Format::Table | Format::Csv => {
-                    print!("{}", output::optimize_table(&study.name, &json))
-                }
+                Format::Table | Format::Csv => print!(
+                    "{}",
+                    output::optimize_table(&study.name, &json, &units, objective)
+                ),
             }
         }
         Command::Control { action } => control(action)?,

@@ -87,6 +87,99 @@ pub fn push_limit(base: &Scenario) -> Result<PushLimit, ScenarioError> {
     })
 }
 
+/// The push limit in one direction, counting the speed limit: a ride that stays up but
+/// passes 20 km/h after the push has not survived it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DirectedLimit {
+    /// +1 pushes forward (+x), −1 backward.
+    pub direction: f64,
+    /// The largest push magnitude [N] survived within the speed limit.
+    pub force: f64,
+    /// What stops a larger push: "fall" or "speed_limit".
+    pub limited_by: &'static str,
+    /// The ride's max |ẋ| [m/s] at the limit.
+    pub max_speed: f64,
+}
+
+/// [`DirectedLimit`] forward and backward, for the push's t0 and duration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PushLimits {
+    pub t0: f64,
+    pub duration: f64,
+    /// The speed limit every ride must keep to [m/s].
+    pub speed_limit: f64,
+    pub forward: DirectedLimit,
+    pub backward: DirectedLimit,
+}
+
+/// (stayed up, max |ẋ|) of one controlled ride.
+fn ride_outcome(s: &Scenario) -> Result<(bool, f64), ScenarioError> {
+    let run = s.setup()?.run().map_err(|e| ScenarioError::Field {
+        key: "simulation".into(),
+        msg: e.to_string(),
+    })?;
+    let up = run.closed_loop.is_some_and(|c| c.stayed_up);
+    Ok((up, run.max_speed.v))
+}
+
+/// Bisects the push force in both directions between a ride that stays up within the
+/// speed limit and one that falls or speeds, to 1e-9 relative.
+pub fn push_limits(base: &Scenario) -> Result<PushLimits, ScenarioError> {
+    let push = base.input.push.unwrap_or(Push {
+        force: 200.0,
+        t0: 5.0,
+        duration: 0.2,
+    });
+    let limit = SPEED_LIMIT * (1.0 + 1e-9);
+    let ok = |f: f64| -> Result<(bool, bool, f64), ScenarioError> {
+        let mut s = base.clone();
+        s.input.push = Some(Push { force: f, ..push });
+        let (up, v) = ride_outcome(&s)?;
+        Ok((up && v <= limit, up, v))
+    };
+    if !ok(0.0)?.0 {
+        return Err(ScenarioError::Field {
+            key: "control".into(),
+            msg: "the ride falls or passes 20 km/h even without a push".into(),
+        });
+    }
+    let one = |sign: f64| -> Result<DirectedLimit, ScenarioError> {
+        let (mut lo, mut hi) = (0.0, push.force.abs().max(1.0));
+        while ok(sign * hi)?.0 {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1e7 {
+                return Err(ScenarioError::Field {
+                    key: "input.push".into(),
+                    msg: "no push up to 1e7 N makes the rider fall or pass 20 km/h".into(),
+                });
+            }
+        }
+        while hi - lo > 1e-9 * hi {
+            let mid = 0.5 * (lo + hi);
+            if ok(sign * mid)?.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let (_, up_above, _) = ok(sign * hi)?;
+        Ok(DirectedLimit {
+            direction: sign,
+            force: lo,
+            limited_by: if up_above { "speed_limit" } else { "fall" },
+            max_speed: ok(sign * lo)?.2,
+        })
+    };
+    Ok(PushLimits {
+        t0: push.t0,
+        duration: push.duration,
+        speed_limit: SPEED_LIMIT,
+        forward: one(1.0)?,
+        backward: one(-1.0)?,
+    })
+}
+
 /// One sampled rider and how the ride went.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Sample {

@@ -279,8 +279,14 @@ pub fn linearize_table(scenario: &Scenario, p: &Planar) -> String {
     s
 }
 
-/// `sweep --format table`: counts, the best variant, boundaries, notes.
-pub fn sweep_table(name: &str, summary: &Value, elapsed: std::time::Duration) -> String {
+/// `sweep --format table`: counts, the best variant, boundaries and notes; numbers to six
+/// significant digits (boundaries to ten) with the units of `units` (column → unit).
+pub fn sweep_table(
+    name: &str,
+    summary: &Value,
+    units: &serde_json::Map<String, Value>,
+    elapsed: std::time::Duration,
+) -> String {
     let mut s = String::new();
     let c = &summary["counts"];
     let title = if name.is_empty() {
@@ -296,6 +302,12 @@ pub fn sweep_table(name: &str, summary: &Value, elapsed: std::time::Duration) ->
         c["failed"],
         elapsed.as_secs_f64()
     );
+    let feasible = c["feasible"].as_u64().unwrap_or(0) > 0;
+    let best = |b: &Value| match (b.is_null(), feasible) {
+        // Without an objective nothing is "best"; feasibility still counts.
+        (true, true) => "none: the study has no objective".to_string(),
+        _ => compact(b, units),
+    };
     if let Some(rounds) = summary["rounds"].as_array().filter(|r| r.len() > 1) {
         for (i, r) in rounds.iter().enumerate() {
             let label = if i == 0 {
@@ -307,22 +319,25 @@ pub fn sweep_table(name: &str, summary: &Value, elapsed: std::time::Duration) ->
                 s,
                 "  {label:<9} {} variants, best {}",
                 r["counts"]["variants"],
-                compact(&r["best"])
+                best(&r["best"])
             );
         }
     }
-    let _ = writeln!(s, "best      {}", compact(&summary["best"]));
+    let _ = writeln!(s, "best      {}", best(&summary["best"]));
     for b in summary["boundaries"].as_array().into_iter().flatten() {
+        let key = b["key"].as_str().unwrap_or("");
+        let unit = units.get(key).and_then(Value::as_str).unwrap_or("");
         let seed = b["seed"]
             .as_f64()
-            .map_or(String::new(), |v| format!(" (seed: {v})"));
-        let _ = writeln!(
-            s,
-            "boundary  {} = {} where {} changes{seed}",
-            b["key"].as_str().unwrap_or(""),
-            b["at"],
-            b["indicator"].as_str().unwrap_or("")
-        );
+            .map_or(String::new(), |v| format!(" (seed: {v} {unit})"));
+        let what = match b["indicator"].as_str().unwrap_or("") {
+            "start_xddot" => "ẍ(0+) changes sign",
+            "end_x" => "x at the fall changes sign",
+            "fall_direction" => "the fall turns backward",
+            other => other,
+        };
+        let at = b["at"].as_f64().map_or("?".into(), |v| plot::num(v, 10));
+        let _ = writeln!(s, "boundary  {key} = {at} {unit} where {what}{seed}");
     }
     for n in summary["notes"].as_array().into_iter().flatten() {
         let _ = writeln!(s, "note      {}", n.as_str().unwrap_or(""));
@@ -330,25 +345,37 @@ pub fn sweep_table(name: &str, summary: &Value, elapsed: std::time::Duration) ->
     s
 }
 
-fn compact(v: &Value) -> String {
+/// A variant as `key=value unit` pairs, numbers to six significant digits.
+fn compact(v: &Value, units: &serde_json::Map<String, Value>) -> String {
     match v.as_object() {
         None => "none feasible".into(),
         Some(o) => o
             .iter()
             .filter(|(k, v)| !(k.as_str() == "error" && v.as_str() == Some("")))
-            .map(|(k, v)| {
-                format!(
-                    "{k}={}",
-                    v.as_str().map_or_else(|| v.to_string(), String::from)
-                )
-            })
+            .map(
+                |(k, v)| match (v.as_f64(), units.get(k).and_then(Value::as_str)) {
+                    (Some(x), Some(u)) if !u.is_empty() && u != "1" => {
+                        format!("{k}={} {u}", plot::num(x, 6))
+                    }
+                    (Some(x), _) => format!("{k}={}", plot::num(x, 6)),
+                    _ => format!(
+                        "{k}={}",
+                        v.as_str().map_or_else(|| v.to_string(), String::from)
+                    ),
+                },
+            )
             .collect::<Vec<_>>()
-            .join(" "),
+            .join(", "),
     }
 }
 
-/// `optimize --format table`.
-pub fn optimize_table(name: &str, v: &Value) -> String {
+/// `optimize --format table`; `objective` is the objective's output and its unit.
+pub fn optimize_table(
+    name: &str,
+    v: &Value,
+    units: &serde_json::Map<String, Value>,
+    objective: (&str, &str),
+) -> String {
     let mut s = String::new();
     let title = if name.is_empty() { "study" } else { name };
     let _ = writeln!(
@@ -356,9 +383,16 @@ pub fn optimize_table(name: &str, v: &Value) -> String {
         "{title}: pattern search, {} evaluations, converged: {}",
         v["evaluations"], v["converged"]
     );
-    let _ = writeln!(s, "grid best {}", compact(&v["grid_best"]));
-    let _ = writeln!(s, "optimum   {}", compact(&v["best"]));
-    let _ = writeln!(s, "gain      {} (objective units)", v["improvement"]);
+    let _ = writeln!(s, "grid best {}", compact(&v["grid_best"], units));
+    let _ = writeln!(s, "optimum   {}", compact(&v["best"], units));
+    let gain = v["improvement"]
+        .as_f64()
+        .map_or("?".into(), |g| plot::num(g, 6));
+    let _ = writeln!(
+        s,
+        "gain      {gain} {} in {} over the grid best",
+        objective.1, objective.0
+    );
     for c in v["active_constraints"].as_array().into_iter().flatten() {
         let _ = writeln!(s, "active    {}", c.as_str().unwrap_or(""));
     }
@@ -466,7 +500,17 @@ pub fn control_design_json(scenario: &Scenario) -> Result<Value, crate::scenario
         "r": c.r,
         "A": rows(&ss.a),
         "b": b.iter().copied().collect::<Vec<f64>>(),
-        "units": units_map(&[("K", "N/m, N/(m/s), N/rad, N/(rad/s)"), ("poles", "1/s"), ("residual", "1")]),
+        // e = [x, xdot, theta, thetadot] in u = [m, m/s, rad, rad/s]; J = ∫ eᵀQe + rF² dt.
+        "units": {
+            "K": ["N/m", "N/(m/s)", "N/rad", "N/(rad/s)"],
+            "P": "s/(u_i·u_j), u = [m, m/s, rad, rad/s]",
+            "A": "(u_i/s)/u_j, u = [m, m/s, rad, rad/s]",
+            "b": ["(m/s)/N", "(m/s^2)/N", "(rad/s)/N", "(rad/s^2)/N"],
+            "q": ["1/m^2", "1/(m/s)^2", "1/rad^2", "1/(rad/s)^2"],
+            "r": "1/N^2",
+            "poles": "1/s",
+            "residual": "1",
+        },
         "version": crate::VERSION,
     }))
 }

@@ -92,10 +92,10 @@ pub fn missing_boundaries(study: &Study, found: &[Boundary]) -> Vec<String> {
         .map(|i| {
             let seed = i
                 .seed()
-                .map_or(String::new(), |v| format!(" (the seed's {v} {unit} boundary)"));
+                .map_or(String::new(), |v| format!(" (seed: {v} {unit})"));
             let step = axis.range.as_ref().map_or((hi - lo) / 100.0, |r| r.step);
             format!(
-                "where {}{seed} lies outside {} = {lo} … {hi} {unit}: no variant in the range changes it; widen the range, e.g. --set vary.{}=FROM:TO:{}",
+                "the boundary where {}{seed} lies outside {} = {lo} … {hi} {unit}: no variant in the range crosses it; widen the range, e.g. --set vary.{}=FROM:TO:{}",
                 i.describe(),
                 axis.key,
                 axis.key,

@@ -179,7 +179,12 @@ impl Study {
                 base.insert(k, v);
             }
         }
+        let mut vary_sets = vec![];
         for (k, v) in sets {
+            if let Some(axis) = k.strip_prefix("vary.") {
+                vary_sets.push((axis.to_string(), axis_override(k, v)?));
+                continue;
+            }
             let head = k.split('.').next().unwrap_or("");
             let target = if STUDY_KEYS.contains(&head) || head == "classify" {
                 &mut table
@@ -296,6 +301,13 @@ impl Study {
         }
         let mut leaves = Vec::new();
         flatten("", vary, &mut leaves);
+        // `--set vary.KEY=…` replaces that axis, or adds one.
+        for (k, v) in vary_sets {
+            match leaves.iter_mut().find(|(lk, _)| *lk == k) {
+                Some(leaf) => leaf.1 = v,
+                None => leaves.push((k, v)),
+            }
+        }
         let axes = leaves
             .into_iter()
             .map(|(k, v)| parse_axis(&k, v))
@@ -535,6 +547,29 @@ fn parse_refine(mut t: toml::Table) -> Result<Refine, StudyError> {
         ));
     }
     Ok(r)
+}
+
+/// The value of `--set vary.KEY=VALUE`: `FROM:TO:STEP` (each with the same unit, if any:
+/// `30:100:0.5`, `1deg:5deg:1deg`), or a TOML list or `{ from, to, step }` table.
+fn axis_override(key: &str, v: &str) -> Result<toml::Value, StudyError> {
+    let parts: Vec<&str> = v.split(':').map(str::trim).collect();
+    if parts.len() == 3 {
+        let mut t = toml::Table::new();
+        for (f, p) in ["from", "to", "step"].iter().zip(&parts) {
+            t.insert(f.to_string(), toml::Value::String(p.to_string()));
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    match scenario::parse_value(v) {
+        a @ (toml::Value::Array(_) | toml::Value::Table(_)) => Ok(a),
+        toml::Value::String(_) if parts.len() > 1 => Err(bad(
+            key,
+            format!(
+                "{v:?}: expected FROM:TO:STEP such as 30:100:0.5, a list [30, 65, 83] or {{ from = 30, to = 100, step = 0.5 }}"
+            ),
+        )),
+        single => Ok(single),
+    }
 }
 
 /// `[vary] initial.theta = {…}` parses as nested tables; flatten back to dotted keys.
