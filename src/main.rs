@@ -303,12 +303,15 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
             let scenario = control_scenario(&common, &[("control.design_vehicle", "{}")])?;
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
+                clear_stale(dir, output::owned::ROBUSTNESS)?;
             }
             let (summary, rows) = cs::robustness(&scenario, samples, seed);
             let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
             if let Some(dir) = &out {
                 write(&dir.join("robustness.csv"), &cs::sample_csv(&rows))?;
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                wrote(&dir.join("robustness.csv"));
+                wrote(&dir.join("summary.json"));
             }
             match format {
                 Format::Json => println!("{json:#}"),
@@ -374,6 +377,18 @@ fn prepare_dir(dir: &Path) -> Result<(), Failure> {
     output::prepare_out_dir(dir).map_err(Failure::Input)
 }
 
+/// Removes what an earlier run of the same command left in `--out DIR`.
+fn clear_stale(dir: &Path, owned: &[&str]) -> Result<(), Failure> {
+    output::owned::clear_stale(dir, owned)
+        .map(|_| ())
+        .map_err(Failure::Run)
+}
+
+/// Says on stderr what a command wrote.
+fn wrote(path: &Path) {
+    eprintln!("wrote {}", path.display());
+}
+
 fn write(path: &Path, text: &str) -> Result<(), Failure> {
     std::fs::write(path, text)
         .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", path.display())))
@@ -413,6 +428,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let scenario = resolve(&common, &flags)?;
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
+                clear_stale(dir, output::owned::RUN)?;
             }
             if let Some(file) = &animate {
                 output::check_out_file("animate", file).map_err(Failure::Input)?;
@@ -433,8 +449,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 let poses = setup.poses(samples);
                 if let Some(dir) = &out {
                     let tree = setup.multibody.as_deref().zip(poses.as_deref());
-                    output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
-                        .map_err(Failure::Run)?;
+                    let files =
+                        output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
+                            .map_err(Failure::Run)?;
+                    files.iter().for_each(|f| wrote(&dir.join(f)));
                 }
                 if let Some(file) = &animate {
                     let scene = output::animate::Scene::of(&setup, &scenario, samples, poses);
@@ -442,6 +460,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                     let data =
                         output::animate::player_json(&title, &scenario, &run, samples, &scene);
                     write(file, &output::animate::animation_html(&data))?;
+                    wrote(file);
                 }
             }
             match format {
@@ -459,6 +478,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             format,
         } => {
             let study = load_study(&study, &sets)?;
+            if let Some(dir) = out.as_deref().filter(|_| !resume) {
+                prepare_dir(dir)?;
+                clear_stale(dir, output::owned::SWEEP)?;
+            }
             let progress = std::io::stderr().is_terminal();
             let opts = sweep::Options {
                 out: out.as_deref(),
@@ -477,9 +500,16 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 eprintln!("warning: {w}");
             }
             if let Some(dir) = &out {
+                wrote(&dir.join("study.json"));
+                for r in json["rounds"].as_array().into_iter().flatten() {
+                    r["file"].as_str().map(|f| wrote(Path::new(f)));
+                }
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                wrote(&dir.join("summary.json"));
                 if plot {
-                    dicycle::report::figures::sweep_figures(&study, dir, &summary.boundaries)?;
+                    let figs =
+                        dicycle::report::figures::sweep_figures(&study, dir, &summary.boundaries)?;
+                    figs.iter().for_each(|f| wrote(&dir.join(f)));
                 }
             }
             match format {
@@ -566,8 +596,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 last = std::time::Instant::now();
                 eprintln!("[{}/{steps}] {title}", i + 1);
             };
+            let since = std::time::SystemTime::now();
             dicycle::report::report(&out, &mut progress)?;
             eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+            output::owned::written_since(&out, since)
+                .iter()
+                .for_each(|f| wrote(f));
             println!(
                 "report written to {} in {:.1} s",
                 out.join("index.html").display(),

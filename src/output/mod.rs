@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 
 pub mod animate;
 pub mod multibody;
+pub mod owned;
 pub mod plot;
 
 /// Shortest round-trip text of a number, as serde_json writes it (ryu), so that CSV
