@@ -14,7 +14,8 @@ use std::process::ExitCode;
 #[command(
     name = "dicycle",
     version,
-    about = "Simulator and design tool for two-wheeled self-balancing transporters"
+    about = "Simulator and design tool for two-wheeled self-balancing transporters",
+    after_help = "Examples:\n  dicycle report --out out/report\n  dicycle simulate --force 82 --beta 5deg\n  dicycle sweep studies/table4.toml\n\nScenario keys for --set: docs/scenarios.md. Studies: docs/studies.md."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -33,7 +34,8 @@ struct ScenarioArgs {
     /// Scenario file (TOML); flags and --set apply on top of it.
     #[arg(long, value_name = "FILE.toml")]
     scenario: Option<PathBuf>,
-    /// Override any scenario key, e.g. --set vehicle.user_mass=80 (repeatable, applied in order).
+    /// Override any scenario key, e.g. --set vehicle.user_mass=80 (repeatable, applied in
+    /// order). Every key and its units: docs/scenarios.md.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// User lean beta relative to the transporter, radians or with a unit (5deg) [default: 5deg].
@@ -46,6 +48,9 @@ struct ScenarioArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one scenario until the rider falls, x_max is reached or t_end.
+    #[command(
+        after_help = "Examples:\n  dicycle simulate --force 82 --beta 5deg\n  dicycle simulate --scenario scenarios/fig11-simulationx-initial.toml --out out/fig11 --plot\n  dicycle simulate --scenario scenarios/cruise-limit.toml --animate out/cruise.html"
+    )]
     Simulate {
         #[command(flatten)]
         common: ScenarioArgs,
@@ -79,6 +84,7 @@ enum Command {
         /// The rider's speed command for the controller, m/s or with a unit (15km/h).
         #[arg(long = "target-speed", allow_hyphen_values = true)]
         target_speed: Option<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
         /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
@@ -93,6 +99,9 @@ enum Command {
         animate: Option<PathBuf>,
     },
     /// Run a study: every variant in parallel, streamed to DIR/variants.csv.
+    #[command(
+        after_help = "Examples:\n  dicycle sweep studies/table4.toml\n  dicycle sweep studies/table4.toml --set vehicle.user_mass=100 --set vary.input.force=30:200:0.5\n  dicycle sweep studies/table5-iteration1.toml --out out/t5 --plot"
+    )]
     Sweep {
         /// Study file (TOML).
         study: PathBuf,
@@ -106,33 +115,47 @@ enum Command {
         /// sweep.png and, for two keys, heatmap.svg and heatmap.png.
         #[arg(long, requires = "out")]
         plot: bool,
-        /// Override a study key (max_variants=…) or a base-scenario key (model=…, solver.rtol=…).
+        /// Override a study key (max_variants=…), a varied axis (vary.input.force=30:100:0.5,
+        /// FROM:TO:STEP, or a list [30, 65]) or a base-scenario key (model=…, solver.rtol=…;
+        /// docs/scenarios.md, docs/studies.md).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Search the study's numeric ranges continuously for the best feasible point,
     /// starting from the grid's best.
+    #[command(
+        after_help = "Examples:\n  dicycle optimize studies/table5-iteration1.toml\n  dicycle optimize studies/table5-iteration1.toml --set model=nonlinear --format json"
+    )]
     Optimize {
         /// Study file (TOML) with an objective and, usually, constraints.
         study: PathBuf,
-        /// Override a study or base-scenario key, as for sweep.
+        /// Override a study key, an axis or a base-scenario key, as for sweep
+        /// (docs/scenarios.md, docs/studies.md).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Final mesh as a fraction of each variable's range.
         #[arg(long, default_value_t = 1e-10)]
         tol: f64,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// The balance and speed controller: design, push limit, robustness.
+    #[command(
+        after_help = "Examples:\n  dicycle control design\n  dicycle control push-limit\n  dicycle control robustness --samples 10000"
+    )]
     Control {
         #[command(subcommand)]
         action: ControlCmd,
     },
     /// A component model: every body's mass and inertia, the merged links, the total
     /// mass and the lumped planar equivalent (the seed's A, B, C).
+    #[command(
+        after_help = "Examples:\n  dicycle inspect\n  dicycle inspect models/analytic-equivalent.toml --set parts.wheel1.mass=20kg"
+    )]
     Inspect {
         /// Component file (TOML) [default: models/seed-transporter.toml, built in].
         file: Option<String>,
@@ -142,20 +165,28 @@ enum Command {
         /// Override a part, e.g. --set parts.wheel1.mass=20 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Reproduce the seed report: run every bundled scenario and study into DIR, with
     /// figures, tables beside the seed's numbers and animations, in DIR/index.html.
+    #[command(
+        after_help = "Examples:\n  dicycle report --out out/report    # then open out/report/index.html"
+    )]
     Report {
         /// Output directory.
         #[arg(long, value_name = "DIR", default_value = "report")]
         out: PathBuf,
     },
     /// The linear model's state-space form, eigenvalues and trim.
+    #[command(
+        after_help = "Examples:\n  dicycle linearize --beta 5deg\n  dicycle linearize --set vehicle.user_mass=80 --format json"
+    )]
     Linearize {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
@@ -164,37 +195,53 @@ enum Command {
 #[derive(Subcommand)]
 enum ControlCmd {
     /// LQR gains K (F = -K·e), the Riccati solution P and the closed-loop poles.
+    #[command(
+        after_help = "Examples:\n  dicycle control design\n  dicycle control design --q 1,1,100,1 --r 0.001 --format json"
+    )]
     Design {
         #[command(flatten)]
         common: ScenarioArgs,
-        /// Diagonal of Q for e = [x, xdot, theta, thetadot] [default: 1,1,10,1].
+        /// Diagonal of the state weight Q for e = [x, xdot, theta, thetadot], comma-separated,
+        /// in 1/m^2, 1/(m/s)^2, 1/rad^2, 1/(rad/s)^2 [default: 1,1,10,1].
         #[arg(long, allow_hyphen_values = true)]
         q: Option<String>,
-        /// R [default: 0.01].
+        /// Weight R on the force, 1/N^2, in J = ∫ eᵀQe + R·F² dt [default: 0.01].
         #[arg(long, allow_hyphen_values = true)]
         r: Option<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// The largest push (0.2 s at t = 5 s by default), forward and backward, after which the
     /// controlled rider stays up and within 20 km/h, by bisection.
+    #[command(
+        after_help = "Examples:\n  dicycle control push-limit\n  dicycle control push-limit --set vehicle.user_mass=100 --format json"
+    )]
     PushLimit {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Monte Carlo over riders (mass 40-120 kg, L_G 0.8-1.2 m, lean ±0.1 rad) on fixed gains.
+
+    #[command(
+        after_help = "Examples:\n  dicycle control robustness --samples 10000\n  dicycle control robustness --samples 1000 --seed 7 --out out/mc"
+    )]
     Robustness {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Number of riders sampled.
         #[arg(long, default_value_t = 1000)]
         samples: u64,
+        /// Random seed; the same seed gives the same riders on any thread count.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Write robustness.csv (every sample) and summary.json here.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },

@@ -184,8 +184,44 @@ macro_rules! quantity_fns {
     )*};
 }
 
+/// An angle key: as the others, but a bare number over 2π (radians, as every angle
+/// without a unit is) is refused with a hint, since it is almost surely degrees.
+pub fn angle<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    struct Angle;
+    impl Visitor<'_> for Angle {
+        type Value = f64;
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            QuantityVisitor(Dim::Angle).expecting(f)
+        }
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+            bare_angle(v, &v.to_string())
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+            bare_angle(v as f64, &v.to_string())
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+            bare_angle(v as f64, &v.to_string())
+        }
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
+            match v.trim().parse::<f64>() {
+                Ok(x) => bare_angle(x, v.trim()),
+                Err(_) => parse(v, Dim::Angle).map_err(E::custom),
+            }
+        }
+    }
+    d.deserialize_any(Angle)
+}
+
+fn bare_angle<E: de::Error>(v: f64, text: &str) -> Result<f64, E> {
+    if v.abs() > std::f64::consts::TAU {
+        return Err(E::custom(format!(
+            "{text} rad is more than a full turn (2π rad); angles without a unit are radians: did you mean {text}deg?"
+        )));
+    }
+    Ok(v)
+}
+
 quantity_fns! {
-    angle => Dim::Angle,
     angular_speed => Dim::AngularSpeed,
     length => Dim::Length,
     time => Dim::Time,
