@@ -144,7 +144,18 @@ fn analytic_sketch_is_placed_by_the_state() {
         .iter()
         .map(|b| b["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["base", "wheel1", "wheel2", "handlebar", "rider"]);
+    // A transporter and a rider, not a box on a stick.
+    assert_eq!(
+        names,
+        [
+            "base", "wheel1", "wheel2", "column", "handlebar", "leg1", "leg2", "torso", "arm1",
+            "arm2", "head"
+        ]
+    );
+    assert_eq!(data["stop_rule"], "theta");
+    // The rider is sized so that a standing person's centre of mass (0.55 of the height)
+    // is at L_G; the head's centre is at 0.9 of the height.
+    let height = lg / 0.55;
     for (k, row) in rows.iter().enumerate() {
         let p: Vec<f64> = data["poses"][k]
             .as_array()
@@ -171,12 +182,33 @@ fn analytic_sketch_is_placed_by_the_state() {
                 x / r
             );
         }
-        // The rider's centre at L_G from the axle, at φ from vertical.
-        let rider = &p[28..31];
-        let (dx, dz) = (rider[0] - x, rider[2] - r);
-        assert!(((dx * dx + dz * dz).sqrt() - lg).abs() < 2e-6, "sample {k}");
-        assert!((dx.atan2(dz) - phi).abs() < 1e-5, "sample {k}: lean");
+        // Torso and head on the line through the axle at φ from vertical.
+        for (body, dist) in [(7, 0.65 * height), (10, 0.9 * height)] {
+            let c = &p[7 * body..7 * body + 3];
+            let (dx, dz) = (c[0] - x, c[2] - r);
+            assert!(((dx * dx + dz * dz).sqrt() - dist).abs() < 2e-6, "sample {k}");
+            assert!((dx.atan2(dz) - phi).abs() < 1e-5, "sample {k}: lean");
+        }
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_handlebar_rule_carries_beta_for_the_theta_plus_beta_readout() {
+    let dir = tmp("hb");
+    let (data, _, _, html) = animate(
+        &dir,
+        &["--force", "294.4", "--beta", "0.01", "--theta0", "0.24", "--stop", "handlebar"],
+    );
+    assert_eq!(data["stop_rule"], "handlebar");
+    assert_eq!(data["beta"].as_f64(), Some(0.01));
+    // The player shows θ + β when the rule is the handlebar's, and fits its width.
+    assert!(html.contains("run.stop_rule === \"handlebar\""));
+    assert!(html.contains("\\u03b8 + \\u03b2 = "));
+    let (js, css) = (dicycle::output::animate::PLAYER_JS, dicycle::output::animate::PLAYER_CSS);
+    assert!(js.contains("this.views.clientWidth") && !js.contains("canvas(views, 640"));
+    assert!(!css.contains("660px"), "a fixed-width player");
+    assert!(html.contains("name=\"viewport\""));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

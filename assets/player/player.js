@@ -69,8 +69,28 @@
     return { v: v, f: f.map(function (i) { return { i: i, mark: false }; }) };
   }
 
+  // A latitude-longitude sphere (the sketch's head).
+  function sphere(r, n) {
+    var v = [], f = [], rows = n / 2;
+    for (var i = 0; i <= rows; i++) {
+      var a = Math.PI * i / rows;
+      for (var k = 0; k < n; k++) {
+        var b = 2 * Math.PI * k / n;
+        v.push([r * Math.sin(a) * Math.cos(b), r * Math.sin(a) * Math.sin(b), r * Math.cos(a)]);
+      }
+    }
+    for (i = 0; i < rows; i++) {
+      for (k = 0; k < n; k++) {
+        var k1 = (k + 1) % n;
+        f.push({ i: [i * n + k, (i + 1) * n + k, (i + 1) * n + k1, i * n + k1], mark: false });
+      }
+    }
+    return { v: v, f: f };
+  }
+
   function mesh(shape) {
     if (shape.kind === "cuboid") return cuboid(shape.lx, shape.ly, shape.lz);
+    if (shape.kind === "sphere") return sphere(shape.radius, 16);
     if (shape.kind === "cylinder") return cylinder(shape.radius, shape.height, shape.axis, 24);
     return glyph(Math.max(shape.radius || 0.05, 0.02));
   }
@@ -167,16 +187,22 @@
     return e;
   }
 
-  function canvas(parent, w, h, label) {
-    var c = el("canvas", { width: w, height: h, "aria-label": label }, parent);
-    var ratio = window.devicePixelRatio || 1;
-    c.width = Math.round(w * ratio);
-    c.height = Math.round(h * ratio);
-    c.style.width = w + "px";
-    c.style.height = h + "px";
-    var ctx = c.getContext("2d");
-    ctx.scale(ratio, ratio);
-    return { el: c, ctx: ctx, w: w, h: h };
+  // A canvas `aspect` times as high as it is wide (h between minH and maxH px).
+  function canvas(parent, aspect, minH, maxH, label) {
+    var c = el("canvas", { "aria-label": label }, parent);
+    var view = { el: c, ctx: c.getContext("2d"), w: 0, h: 0 };
+    view.fit = function (w) {
+      var h = Math.round(Math.min(maxH, Math.max(minH, w * aspect)));
+      var ratio = window.devicePixelRatio || 1;
+      c.width = Math.round(w * ratio);
+      c.height = Math.round(h * ratio);
+      c.style.width = w + "px";
+      c.style.height = h + "px";
+      view.ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
+      view.w = w;
+      view.h = h;
+    };
+    return view;
   }
 
   function fixed(v, d) { return (v >= 0 ? "+" : "") + v.toFixed(d); }
@@ -208,8 +234,13 @@
     });
     this.readout = el("div", { class: "dp-readout" }, root);
     var views = el("div", { class: "dp-views" }, root);
-    this.view3d = canvas(views, 640, 380, "3D view of the transporter");
-    this.viewSide = canvas(views, 640, 200, "side view of the transporter");
+    this.view3d = canvas(views, 0.6, 220, 620, "3D view of the transporter");
+    this.viewSide = canvas(views, 0.32, 170, 320, "side view of the transporter");
+    // The views fill the player's width, on a phone as on a wide screen.
+    this.views = views;
+    this.fit();
+    if (window.ResizeObserver) new ResizeObserver(function () { self.fit(true); }).observe(views);
+    else window.addEventListener("resize", function () { self.fit(true); });
     el("div", { class: "dp-note", text: run.geometry + ". x forward, z up; grid and ticks every 0.5 m." }, root);
 
     this.button.addEventListener("click", function () { self.playing ? self.pause() : self.play(); });
@@ -220,6 +251,14 @@
     this.speedSel.addEventListener("change", function () { self.speed = parseFloat(self.speedSel.value); });
     this.show(0);
   }
+
+  Player.prototype.fit = function (redraw) {
+    var w = Math.max(200, Math.floor(this.views.clientWidth));
+    if (w === this.view3d.w) return;
+    this.view3d.fit(w);
+    this.viewSide.fit(w);
+    if (redraw) this.show(this.k);
+  };
 
   Player.prototype.play = function () {
     var self = this, run = this.run;
@@ -288,6 +327,12 @@
     var text = "t = " + fr.t.toFixed(3) + " s   x = " + fixed(fr.x, 4) + " m   \u1e8b = " +
       fixed(v, 4) + " m/s (" + fixed(v * 3.6, 2) + " km/h)   \u03b8 = " + fixed(th, 4) + " rad (" +
       fixed(th * DEG, 2) + "\u00b0)";
+    if (run.stop_rule === "handlebar") {
+      // The handlebar rule stops on the handlebar angle θ + β, not on θ.
+      var hb = th + run.beta;
+      text += "   \u03b8 + \u03b2 = " + fixed(hb, 4) + " rad (" + fixed(hb * DEG, 2) +
+        "\u00b0; the handlebar rule stops at \u00b190\u00b0)";
+    }
     if (k === this.n - 1) text += "   end: " + run.end.reason + " at " + run.end.t.toFixed(4) + " s";
     this.readout.textContent = text;
     this.draw3d(fr);

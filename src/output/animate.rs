@@ -55,52 +55,162 @@ impl Scene {
     }
 
     /// The analytic models have no bodies, only a wheel radius and the distance L_G to the
-    /// rider's centre of mass. They are drawn as a sketch sized from those: two wheels
-    /// rolling (ψ = x/R), a flat base, and a handlebar and rider leaning at φ = θ + β
-    /// (docs/model.md), the rider's centre of mass at L_G from the axle.
+    /// rider's centre of mass. They are drawn as a transporter and a rider sized from those:
+    /// two wheels rolling (ψ = x/R) under a flat base, and a handlebar column, bar and
+    /// rider (legs, torso, arms to the grips, head) leaning together at φ = θ + β about the
+    /// axle (docs/model.md). The rider is as tall as puts a standing person's centre of mass
+    /// (0.55 of the height above the feet) at L_G.
     pub fn schematic(vehicle: &Vehicle, beta: f64, samples: &[Sample]) -> Scene {
         let r = vehicle.wheel_radius;
         let lg = vehicle.com_distance;
         let track = 0.3 + 0.5 * r;
-        let rider_h = (0.9 * lg).max(0.2);
-        let bodies = vec![
-            json!({"name": "base", "color": "#4c566a",
-                "shape": {"kind": "cuboid", "lx": 2.0 * r, "ly": 2.0 * track - r, "lz": 0.25 * r}}),
-            json!({"name": "wheel1", "color": "#2e3440",
-                "shape": {"kind": "cylinder", "radius": r, "height": r, "axis": [0.0, 1.0, 0.0]}}),
-            json!({"name": "wheel2", "color": "#2e3440",
-                "shape": {"kind": "cylinder", "radius": r, "height": r, "axis": [0.0, 1.0, 0.0]}}),
-            json!({"name": "handlebar", "color": "#d08770",
-                "shape": {"kind": "cylinder", "radius": 0.012, "height": lg, "axis": [0.0, 0.0, 1.0]}}),
-            json!({"name": "rider", "color": "#5e81ac",
-                "shape": {"kind": "cuboid", "lx": 0.25, "ly": 0.4, "lz": rider_h}}),
-        ];
+        let h = (lg / 0.55).max(0.3);
+        let parts = sketch_parts(r, track, h);
+        let bodies = parts
+            .iter()
+            .map(|p| json!({"name": p.name, "color": p.color, "shape": p.shape}))
+            .collect();
         let poses = samples
             .iter()
             .map(|s| {
                 let (x, theta) = (s.y[0], s.y[2]);
                 let axle = Vector3::new(x, 0.0, r);
                 let phi = theta + beta;
-                let lean = about_y(phi);
-                let up = Vector3::new(phi.sin(), 0.0, phi.cos());
                 let spin = about_y(x / r);
-                vec![
-                    (axle, IDENTITY),
-                    (axle + Vector3::new(0.0, track, 0.0), spin),
-                    (axle - Vector3::new(0.0, track, 0.0), spin),
-                    (axle + up * (0.5 * lg), lean),
-                    (axle + up * lg, lean),
-                ]
+                let (c, sn) = (phi.cos(), phi.sin());
+                parts
+                    .iter()
+                    .map(|p| match p.frame {
+                        Frame::Base => (axle + p.at, IDENTITY),
+                        Frame::Wheel => (axle + p.at, spin),
+                        // Rotation by φ about +y: (x, z) → (x c + z s, −x s + z c).
+                        Frame::Lean => (
+                            axle + Vector3::new(
+                                p.at.x * c + p.at.z * sn,
+                                p.at.y,
+                                -p.at.x * sn + p.at.z * c,
+                            ),
+                            about_y(phi),
+                        ),
+                    })
+                    .collect()
             })
             .collect();
         Scene {
             geometry: format!(
-                "A sketch from the vehicle parameters (wheel radius {r} m, L_G = {lg} m); the analytic models have no body shapes"
+                "A sketch sized from the vehicle parameters (wheel radius {r} m, L_G = {lg} m: a rider {} m tall); the analytic models have no body shapes",
+                super::plot::num(h, 3)
             ),
             bodies,
             poses,
         }
     }
+}
+
+/// What a sketch part moves with.
+#[derive(Clone, Copy)]
+enum Frame {
+    /// Translates with the axle.
+    Base,
+    /// Translates with the axle and spins by ψ = x/R.
+    Wheel,
+    /// Leans with the rider at φ about the axle; `at` is in the leaning frame.
+    Lean,
+}
+
+struct Part {
+    name: &'static str,
+    color: &'static str,
+    shape: Value,
+    frame: Frame,
+    /// The part's centre relative to the axle (in the leaning frame for `Lean`).
+    at: Vector3<f64>,
+}
+
+/// The transporter and rider of [`Scene::schematic`]: wheel radius `r`, half-track
+/// `track`, rider height `h`, the rider's feet at the axle, facing +x.
+fn sketch_parts(r: f64, track: f64, h: f64) -> Vec<Part> {
+    let cyl = |radius: f64, len: f64, axis: [f64; 3]| {
+        json!({"kind": "cylinder", "radius": radius, "height": len, "axis": axis})
+    };
+    let v = Vector3::new;
+    let grip_x = 0.17 * h;
+    let grip_z = 0.56 * h;
+    let (shoulder_y, shoulder_z) = (0.12 * h, 0.79 * h);
+    let mut parts = vec![
+        Part {
+            name: "base",
+            color: "#4c566a",
+            shape: json!({"kind": "cuboid", "lx": (2.6 * r).max(0.35), "ly": 2.0 * track - r, "lz": 0.2 * r}),
+            frame: Frame::Base,
+            at: v(0.0, 0.0, 0.0),
+        },
+        Part {
+            name: "wheel1",
+            color: "#2e3440",
+            shape: cyl(r, 0.6 * r, [0.0, 1.0, 0.0]),
+            frame: Frame::Wheel,
+            at: v(0.0, track, 0.0),
+        },
+        Part {
+            name: "wheel2",
+            color: "#2e3440",
+            shape: cyl(r, 0.6 * r, [0.0, 1.0, 0.0]),
+            frame: Frame::Wheel,
+            at: v(0.0, -track, 0.0),
+        },
+        Part {
+            name: "column",
+            color: "#d08770",
+            shape: cyl(0.018, grip_z, [0.0, 0.0, 1.0]),
+            frame: Frame::Lean,
+            at: v(grip_x, 0.0, 0.5 * grip_z),
+        },
+        Part {
+            name: "handlebar",
+            color: "#d08770",
+            shape: cyl(0.016, 0.3 * h, [0.0, 1.0, 0.0]),
+            frame: Frame::Lean,
+            at: v(grip_x, 0.0, grip_z),
+        },
+    ];
+    let leg = 0.48 * h;
+    for (name, y) in [("leg1", 0.06 * h), ("leg2", -0.06 * h)] {
+        parts.push(Part {
+            name,
+            color: "#3b4252",
+            shape: cyl(0.032 * h, leg, [0.0, 0.0, 1.0]),
+            frame: Frame::Lean,
+            at: v(0.0, y, 0.5 * leg),
+        });
+    }
+    parts.push(Part {
+        name: "torso",
+        color: "#5e81ac",
+        shape: json!({"kind": "cuboid", "lx": 0.12 * h, "ly": 0.2 * h, "lz": 0.34 * h}),
+        frame: Frame::Lean,
+        at: v(0.0, 0.0, leg + 0.17 * h),
+    });
+    for (name, y) in [("arm1", shoulder_y), ("arm2", -shoulder_y)] {
+        // From the shoulder to the grip, as one straight cylinder.
+        let (a, b) = (v(0.0, y, shoulder_z), v(grip_x, y, grip_z));
+        let d = b - a;
+        parts.push(Part {
+            name,
+            color: "#5e81ac",
+            shape: cyl(0.022 * h, d.norm(), [d.x / d.norm(), 0.0, d.z / d.norm()]),
+            frame: Frame::Lean,
+            at: 0.5 * (a + b),
+        });
+    }
+    parts.push(Part {
+        name: "head",
+        color: "#e5c29f",
+        shape: json!({"kind": "sphere", "radius": 0.065 * h}),
+        frame: Frame::Lean,
+        at: v(0.0, 0.0, 0.9 * h),
+    });
+    parts
 }
 
 const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 0.0];
@@ -139,6 +249,7 @@ pub fn player_json(
         "title": title,
         "model": scenario.model.name(),
         "beta": scenario.input.beta,
+        "stop_rule": scenario.stop.rule.name(),
         "t": samples.iter().map(|s| s.t).collect::<Vec<f64>>(),
         "x": col(0),
         "xdot": col(1),
@@ -181,7 +292,7 @@ pub fn escape(text: &str) -> String {
 pub fn animation_html(data: &Value) -> String {
     let title = escape(data["title"].as_str().unwrap_or("dicycle run"));
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 1.5em; color: #2e3440; }}\n{PLAYER_CSS}</style>\n</head>\n<body>\n{}<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>{title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 1em; color: #2e3440; }}\n{PLAYER_CSS}</style>\n</head>\n<body>\n{}<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n",
         player_fragment("run", data)
     )
 }
