@@ -148,8 +148,17 @@ fn analytic_sketch_is_placed_by_the_state() {
     assert_eq!(
         names,
         [
-            "base", "wheel1", "wheel2", "column", "handlebar", "leg1", "leg2", "torso", "arm1",
-            "arm2", "head"
+            "base",
+            "wheel1",
+            "wheel2",
+            "column",
+            "handlebar",
+            "leg1",
+            "leg2",
+            "torso",
+            "arm1",
+            "arm2",
+            "head"
         ]
     );
     assert_eq!(data["stop_rule"], "theta");
@@ -186,7 +195,10 @@ fn analytic_sketch_is_placed_by_the_state() {
         for (body, dist) in [(7, 0.65 * height), (10, 0.9 * height)] {
             let c = &p[7 * body..7 * body + 3];
             let (dx, dz) = (c[0] - x, c[2] - r);
-            assert!(((dx * dx + dz * dz).sqrt() - dist).abs() < 2e-6, "sample {k}");
+            assert!(
+                ((dx * dx + dz * dz).sqrt() - dist).abs() < 2e-6,
+                "sample {k}"
+            );
             assert!((dx.atan2(dz) - phi).abs() < 1e-5, "sample {k}: lean");
         }
     }
@@ -198,14 +210,26 @@ fn the_handlebar_rule_carries_beta_for_the_theta_plus_beta_readout() {
     let dir = tmp("hb");
     let (data, _, _, html) = animate(
         &dir,
-        &["--force", "294.4", "--beta", "0.01", "--theta0", "0.24", "--stop", "handlebar"],
+        &[
+            "--force",
+            "294.4",
+            "--beta",
+            "0.01",
+            "--theta0",
+            "0.24",
+            "--stop",
+            "handlebar",
+        ],
     );
     assert_eq!(data["stop_rule"], "handlebar");
     assert_eq!(data["beta"].as_f64(), Some(0.01));
     // The player shows θ + β when the rule is the handlebar's, and fits its width.
     assert!(html.contains("run.stop_rule === \"handlebar\""));
     assert!(html.contains("\\u03b8 + \\u03b2 = "));
-    let (js, css) = (dicycle::output::animate::PLAYER_JS, dicycle::output::animate::PLAYER_CSS);
+    let (js, css) = (
+        dicycle::output::animate::PLAYER_JS,
+        dicycle::output::animate::PLAYER_CSS,
+    );
     assert!(js.contains("this.views.clientWidth") && !js.contains("canvas(views, 640"));
     assert!(!css.contains("660px"), "a fixed-width player");
     assert!(html.contains("name=\"viewport\""));

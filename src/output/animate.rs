@@ -130,18 +130,16 @@ struct Part {
 /// The transporter and rider of [`Scene::schematic`]: wheel radius `r`, half-track
 /// `track`, rider height `h`, the rider's feet at the axle, facing +x.
 fn sketch_parts(r: f64, track: f64, h: f64) -> Vec<Part> {
-    let cyl = |radius: f64, len: f64, axis: [f64; 3]| {
-        json!({"kind": "cylinder", "radius": radius, "height": len, "axis": axis})
-    };
+    let cyl = |radius: f64, len: f64, axis: [f64; 3]| json!({"kind": "cylinder", "radius": radius, "height": len, "axis": axis});
     let v = Vector3::new;
-    let grip_x = 0.17 * h;
+    let grip_x = 0.12 * h;
     let grip_z = 0.56 * h;
     let (shoulder_y, shoulder_z) = (0.12 * h, 0.79 * h);
     let mut parts = vec![
         Part {
             name: "base",
             color: "#4c566a",
-            shape: json!({"kind": "cuboid", "lx": (2.6 * r).max(0.35), "ly": 2.0 * track - r, "lz": 0.2 * r}),
+            shape: json!({"kind": "cuboid", "lx": (2.6 * r).max(2.0 * grip_x + 0.06), "ly": 2.0 * track - r, "lz": 0.2 * r}),
             frame: Frame::Base,
             at: v(0.0, 0.0, 0.0),
         },

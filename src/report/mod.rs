@@ -443,7 +443,7 @@ fn simulink_runs(out: &Path) -> Result<Section, Failure> {
             7,
             "scenarios/fig07-simulink-65N.toml",
             "65 - 83 N: \"a negative exponential with an initial positive region\"",
-            "Same fall. x is positive at first but ends negative: x at the fall changes sign at 74.95 N (Table 4 below), not 65 N.",
+            "Agrees: x goes forward first (ẍ(0+) > 0 from 39.33 N, the seed's 65 N boundary, Table 4 below), then ends negative.",
         ),
         (
             8,
@@ -508,13 +508,13 @@ fn table4(out: &Path) -> Result<Section, Failure> {
     let whys = [
         (
             "ẍ(0+) changes sign (B²gβ/C)",
-            "none: \"< 65 N: an immediate negative exponential\"",
-            "The positive start between 39.3 and 65 N is too small to see on the seed's plots.",
+            "65 N: below, \"an immediate negative exponential\"; above, \"with an initial positive region\"",
+            "The same boundary: x ends negative on both sides, and what changes is whether it goes forward first. The seed read it off plots, where the positive start between 39.3 and 65 N is too small to see.",
         ),
         (
             "x at the fall changes sign",
-            "65 N",
-            "The seed read \"an initial positive region\" off the plots; at 65 N x is positive at first but ends at -0.36 m.",
+            "none: inside the seed's 65-83 N class",
+            "From 74.95 N x ends ahead of the start; the seed's Table 4 does not separate this from its 65-83 N class.",
         ),
         (
             "fall direction flips (trim force A·g·β)",

@@ -2,15 +2,18 @@
 // DevTools protocol (playwright-core) and checks what a person would see:
 //   - no console errors, no page errors, no request that leaves file://;
 //   - every table holds numbers, every figure loads;
-//   - after Play, every player's canvases are drawn (not blank) and have moved.
+//   - after Play, every player's canvases are drawn (not blank) and have moved;
+//   - players fill their container; at a phone's width (390 px) nothing overflows
+//     sideways; under the handlebar rule the readout shows θ + β.
 // Screenshots go to OUTDIR (CI artefacts).
-// Usage: node tests/browser/check.mjs REPORT_DIR/index.html ANIMATION.html OUTDIR
+// Usage: node tests/browser/check.mjs REPORT_DIR/index.html ANIMATION.html OUTDIR [SKETCH.html]
+// (SKETCH.html: an analytic-model run under the handlebar rule.)
 import { chromium } from "playwright-core";
 import { mkdirSync } from "node:fs";
 import { resolve } from "node:path";
 import { pathToFileURL } from "node:url";
 
-const [reportPath, animationPath, outDir] = process.argv.slice(2);
+const [reportPath, animationPath, outDir, sketchPath] = process.argv.slice(2);
 if (!reportPath || !animationPath || !outDir) {
   console.error("usage: node check.mjs REPORT/index.html ANIMATION.html OUTDIR");
   process.exit(2);
@@ -28,8 +31,8 @@ const browser = await chromium.launch({
 const failures = [];
 const fail = (page, msg) => failures.push(`${page}: ${msg}`);
 
-async function open(name, file) {
-  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+async function open(name, file, width = 1280) {
+  const page = await browser.newPage({ viewport: { width, height: 900 } });
   page.on("console", (m) => { if (m.type() === "error") fail(name, `console error: ${m.text()}`); });
   page.on("pageerror", (e) => fail(name, `page error: ${e.message}`));
   page.on("request", (r) => {
@@ -76,6 +79,34 @@ async function checkPlayers(name, page, minPlayers) {
   return state;
 }
 
+// Players fill their container: each canvas is as wide as its player's content.
+async function checkWidths(name, page) {
+  const w = await page.evaluate(() => Array.from(document.querySelectorAll(".dicycle-player")).map((p) => ({
+    inner: p.querySelector(".dp-views").clientWidth,
+    canvases: Array.from(p.querySelectorAll("canvas")).map((c) => c.getBoundingClientRect().width),
+  })));
+  w.forEach((p, i) => p.canvases.forEach((cw) => {
+    if (Math.abs(cw - p.inner) > 2) fail(name, `player ${i}: canvas ${cw} px wide in a ${p.inner} px player`);
+  }));
+  return w;
+}
+
+// At a phone's width nothing is wider than the screen.
+async function checkNarrow(name, file, shot) {
+  const page = await open(`${name} at 390 px`, file, 390);
+  await page.waitForTimeout(200);
+  const o = await page.evaluate(() => ({
+    scroll: document.documentElement.scrollWidth,
+    widest: Math.max(...Array.from(document.querySelectorAll("canvas, img")).map((e) => e.getBoundingClientRect().right)),
+  }));
+  if (o.scroll > 390) fail(`${name} at 390 px`, `page is ${o.scroll} px wide: it overflows sideways`);
+  if (o.widest > 390) fail(`${name} at 390 px`, `a canvas or figure reaches ${o.widest} px`);
+  await checkWidths(`${name} at 390 px`, page);
+  await page.screenshot({ path: `${outDir}/${shot}`, fullPage: true });
+  console.log(`${name} at 390 px: ${o.scroll} px wide`);
+  await page.close();
+}
+
 // The report.
 {
   const page = await open("report", reportPath);
@@ -96,6 +127,8 @@ async function checkPlayers(name, page, minPlayers) {
   if (images.length < 10) fail("report", `expected at least 10 figures, found ${images.length}`);
   for (const im of images) if (!(im.w > 0)) fail("report", `figure ${im.src} did not load`);
   const players = await checkPlayers("report", page, 2);
+  const widths = await checkWidths("report", page);
+  if (!(widths[0].inner > 700)) fail("report", `the player is ${widths[0].inner} px wide on a 1280 px screen`);
   await page.screenshot({ path: `${outDir}/report.png`, fullPage: true });
   console.log(`report: ${tables.length} tables, ${count} numbers, ${images.length} figures, ${players.length} players`);
   await page.close();
@@ -122,6 +155,20 @@ async function checkPlayers(name, page, minPlayers) {
   const scrubbed = await page.evaluate(() => ({ k: window.dicycle.players[0].k, playing: window.dicycle.players[0].playing }));
   if (scrubbed.k !== 40 || scrubbed.playing) fail("animation", `scrub to 40 gave frame ${scrubbed.k}, playing ${scrubbed.playing}`);
   console.log(`animation: 0.25x speed reached t = ${t.toFixed(3)} s in 1 s; scrub ok`);
+  await page.close();
+}
+
+await checkNarrow("report", reportPath, "report-390.png");
+await checkNarrow("animation", animationPath, "animation-390.png");
+
+// The analytic sketch under the handlebar rule: θ + β beside θ.
+if (sketchPath) {
+  const page = await open("sketch", sketchPath);
+  const players = await checkPlayers("sketch", page, 1);
+  if (!/\u03b8 \+ \u03b2 = [+-]\d/.test(players[0].readout)) fail("sketch", `no θ + β in the readout: ${players[0].readout}`);
+  await page.evaluate(() => { const p = window.dicycle.players[0]; p.pause(); p.show(Math.floor(p.n / 2)); });
+  await page.screenshot({ path: `${outDir}/sketch.png`, fullPage: true });
+  console.log(`sketch: ${players[0].readout}`);
   await page.close();
 }
 

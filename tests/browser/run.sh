@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The browser check (CI): installs Debian's chromium and playwright-core where missing,
 # writes the report and an animation with the release binary, and loads both in headless
-# Chromium (check.mjs). Screenshots: target/browser/report.png and animation.png.
+# Chromium (check.mjs), also at a phone's width. Screenshots: target/browser/*.png.
+# Builds with `cargo build --release`; CARGO_PROFILE_RELEASE_* variables pass through.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -23,5 +24,7 @@ cargo build --release --quiet
 ./target/release/dicycle report --out "$out/report"
 ./target/release/dicycle simulate --scenario scenarios/fig11-simulationx-initial.toml \
     --animate "$out/fig11.html" >/dev/null
+./target/release/dicycle simulate --force 294.4 --beta 0.01 --theta0 0.24 --stop handlebar \
+    --animate "$out/sketch.html" >/dev/null
 CHROMIUM="$(command -v chromium)" node tests/browser/check.mjs \
-    "$out/report/index.html" "$out/fig11.html" "$out"
+    "$out/report/index.html" "$out/fig11.html" "$out" "$out/sketch.html"
