@@ -549,7 +549,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             if let Some(dir) = &out {
                 wrote(&dir.join("study.json"));
                 for r in json["rounds"].as_array().into_iter().flatten() {
-                    r["file"].as_str().map(|f| wrote(Path::new(f)));
+                    if let Some(f) = r["file"].as_str() {
+                        wrote(Path::new(f));
+                    }
                 }
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
                 wrote(&dir.join("summary.json"));
