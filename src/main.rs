@@ -6,7 +6,7 @@ use dicycle::control::study::CRUISE;
 use dicycle::output;
 use dicycle::scenario::{Scenario, ScenarioError, split_assignment};
 use dicycle::study::{Study, optimize, sweep};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -247,25 +247,24 @@ enum ControlCmd {
     },
 }
 
-fn control_scenario(common: &ScenarioArgs, extra: &[(&str, &str)]) -> Result<Scenario, Failure> {
-    let mut sets: Vec<(String, String)> = CRUISE
-        .iter()
-        .chain(extra)
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
+/// The controlled cruise ([`CRUISE`] and the subcommand's `defaults`), or the scenario
+/// file in their place; then the subcommand's own flags, --beta and --set, in order.
+fn control_scenario(
+    common: &ScenarioArgs,
+    defaults: &[(&str, &str)],
+    flags: &[(&str, &str)],
+) -> Result<Scenario, Failure> {
+    let pair = |(k, v): &(&str, &str)| (k.to_string(), v.to_string());
+    let mut sets: Vec<(String, String)> = match common.scenario {
+        Some(_) => vec![],
+        None => CRUISE.iter().chain(defaults).map(pair).collect(),
+    };
+    sets.extend(flags.iter().map(pair));
     if let Some(b) = &common.beta {
         sets.push(("input.beta".into(), b.clone()));
     }
     for s in &common.sets {
         sets.push(split_assignment(s)?);
-    }
-    // A scenario file replaces the cruise defaults.
-    if common.scenario.is_some() {
-        sets.retain(|(k, _)| !CRUISE.iter().chain(extra).any(|(c, _)| c == k));
-        for s in &common.sets {
-            sets.push(split_assignment(s)?);
-        }
-        sets.dedup();
     }
     Ok(Scenario::resolve(common.scenario.as_deref(), &sets)?)
 }
@@ -288,12 +287,11 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
             if let Some(r) = &r {
                 extra.push(("control.r", r.as_str()));
             }
-            let scenario = control_scenario(&common, &extra)?;
-            let json = output::control_design_json(&scenario)
-                .map_err(|e| Failure::Input(e.to_string()))?;
+            let scenario = control_scenario(&common, &[], &extra)?;
+            let json = output::control_design_json(&scenario)?;
             match format {
-                Format::Json => println!("{json:#}"),
-                _ => print!("{}", output::control_design_table(&json)),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                _ => emit(&output::control_design_table(&json))?,
             }
         }
         ControlCmd::PushLimit { common, format } => {
@@ -303,6 +301,7 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                     ("input.push", "{ force = 200.0, t0 = 5.0, duration = 0.2 }"),
                     ("stop.t_end", "15"),
                 ],
+                &[],
             )?;
             let limits = cs::push_limits(&scenario)?;
             let json = serde_json::json!({
@@ -311,15 +310,15 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                 "version": dicycle::VERSION,
             });
             match format {
-                Format::Json => println!("{json:#}"),
+                Format::Json => emit(&format!("{json:#}\n"))?,
                 _ => {
-                    println!(
-                        "push of {} s at t = {} s; survived = stays up and within 20 km/h ({:.4} m/s)",
+                    let mut text = format!(
+                        "push of {} s at t = {} s; survived = stays up and within 20 km/h ({:.4} m/s)\n",
                         limits.duration, limits.t0, limits.speed_limit
                     );
                     for (name, l) in [("forward", limits.forward), ("backward", limits.backward)] {
-                        println!(
-                            "{name:<8} (F {}) largest survived {:.6} N (max speed {:.4} m/s); more: {}",
+                        text += &format!(
+                            "{name:<8} (F {}) largest survived {:.6} N (max speed {:.4} m/s); more: {}\n",
                             if l.direction > 0.0 {
                                 "> 0, +x"
                             } else {
@@ -334,6 +333,7 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                             }
                         );
                     }
+                    emit(&text)?
                 }
             }
         }
@@ -344,51 +344,138 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
             out,
             format,
         } => {
-            if samples == 0 {
-                return Err(Failure::Input("--samples = 0: must be at least 1".into()));
+            if !(1..=cs::MAX_SAMPLES).contains(&samples) {
+                return Err(Failure::Input(format!(
+                    "--samples = {samples}: must be in [1, {}]",
+                    cs::MAX_SAMPLES
+                )));
             }
-            let scenario = control_scenario(&common, &[("control.design_vehicle", "{}")])?;
-            if let Some(dir) = &out {
-                prepare_dir(dir)?;
-                clear_stale(dir, output::owned::ROBUSTNESS)?;
-            }
-            let (summary, rows) = cs::robustness(&scenario, samples, seed);
-            let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
-            if let Some(dir) = &out {
-                write(&dir.join("robustness.csv"), &cs::sample_csv(&rows))?;
-                write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
-                wrote(&dir.join("robustness.csv"));
-                wrote(&dir.join("summary.json"));
-            }
+            let scenario = control_scenario(&common, &[], &[])?;
+            // Bad input exits before --out is touched.
+            cs::robustness_check(&scenario, samples)?;
+            let (summary, json) = robustness_run(&scenario, samples, seed, out.as_deref())?;
             match format {
-                Format::Json => println!("{json:#}"),
-                _ => println!(
-                    "{} of {} riders passed ({:.2} %), seed {}; worst: {}",
-                    summary.passed,
-                    summary.samples,
-                    100.0 * summary.pass_fraction,
-                    seed,
-                    summary.worst.map_or("none".into(), |w| format!(
-                        "#{} mass {:.1} kg, L_G {:.3} m, lean0 {:+.4} rad: stayed up {}, max speed {:.4} m/s, max lean {:.4} rad",
-                        w.index, w.user_mass, w.com_distance, w.lean0, w.stayed_up, w.max_speed, w.max_lean
-                    ))
-                ),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                _ => emit(&robustness_line(&summary))?,
             }
         }
     }
     Ok(())
 }
 
-/// Bad input (exit 2) or a failure while running (exit 1).
+/// Runs the Monte Carlo, streaming DIR/robustness.csv block by block.
+fn robustness_run(
+    scenario: &Scenario,
+    n: u64,
+    seed: u64,
+    out: Option<&Path>,
+) -> Result<(dicycle::control::study::Robustness, serde_json::Value), Failure> {
+    use dicycle::control::study as cs;
+    let path = out.map(|d| d.join("robustness.csv"));
+    let cannot = |e: std::io::Error| {
+        let p = path.as_deref().unwrap_or(Path::new("robustness.csv"));
+        Failure::Run(format!("{}: cannot write: {e}", p.display()))
+    };
+    // Held until the run is written.
+    let _lock = out.map(prepare_dir).transpose()?;
+    if let Some(dir) = out {
+        clear_stale(dir, output::owned::ROBUSTNESS)?;
+    }
+    let mut csv = match (out, &path) {
+        (Some(_), Some(p)) => {
+            let file = std::fs::File::create(p).map_err(cannot)?;
+            let mut w = std::io::BufWriter::new(file);
+            writeln!(w, "{}", cs::SAMPLE_CSV_HEADER).map_err(cannot)?;
+            Some(w)
+        }
+        _ => None,
+    };
+    let summary = cs::robustness_each(scenario, n, seed, |block| match csv.as_mut() {
+        Some(w) => w.write_all(cs::sample_csv_rows(block).as_bytes()),
+        None => Ok(()),
+    })
+    .map_err(|e| match e {
+        cs::RobustnessError::Scenario(e) => Failure::from(e),
+        cs::RobustnessError::Sink(e) => cannot(e),
+    })?;
+    if let Some(mut w) = csv {
+        w.flush().map_err(cannot)?;
+    }
+    let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
+    if let Some(dir) = out {
+        write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+        wrote(&dir.join("robustness.csv"));
+        wrote(&dir.join("summary.json"));
+    }
+    Ok((summary, json))
+}
+
+fn robustness_line(r: &dicycle::control::study::Robustness) -> String {
+    let num = |x: Option<f64>| x.map_or("n/a".into(), |v| format!("{v:.4}"));
+    let failed = match &r.first_failure {
+        Some(f) => format!(
+            "; {} run{} failed (first: #{}, {})",
+            r.failed,
+            if r.failed == 1 { "" } else { "s" },
+            f.index,
+            f.error.as_deref().unwrap_or("")
+        ),
+        None => String::new(),
+    };
+    let worst = r.worst.as_ref().map_or("none".into(), |w| {
+        format!(
+            "#{} mass {:.1} kg, L_G {:.3} m, lean0 {:+.4} rad: stayed up {}, max speed {} m/s, max lean {} rad",
+            w.index,
+            w.user_mass,
+            w.com_distance,
+            w.lean0,
+            w.stayed_up,
+            num(w.max_speed),
+            num(w.max_lean)
+        )
+    });
+    format!(
+        "{} of {} riders passed ({:.2} %), seed {}{failed}; worst: {worst}\n",
+        r.passed,
+        r.samples,
+        100.0 * r.pass_fraction,
+        r.seed
+    )
+}
+
+/// Bad input (exit 2), a failure while running (exit 1), or stdout closed by its
+/// reader (exit 0, quietly: `dicycle simulate | head -c1` is not an error).
 enum Failure {
     Input(String),
     Run(String),
+    Closed,
 }
 
 impl From<ScenarioError> for Failure {
     fn from(e: ScenarioError) -> Self {
-        Failure::Input(e.to_string())
+        match e.is_input() {
+            true => Failure::Input(e.to_string()),
+            false => Failure::Run(e.to_string()),
+        }
     }
+}
+
+/// Writes `text` to stdout and flushes it. A reader that has gone (EPIPE) ends the
+/// program quietly; any other error (ENOSPC on a full disk) is a failure.
+fn emit(text: &str) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::Closed,
+            _ => Failure::Run(format!("stdout: cannot write: {e}")),
+        })
+}
+
+/// A line to stderr: progress and error messages are best effort, since the exit
+/// status already says how the run ended.
+fn note(text: &str) {
+    let _ = writeln!(std::io::stderr(), "{text}");
 }
 
 impl From<dicycle::report::Failure> for Failure {
@@ -420,8 +507,10 @@ fn load_study(path: &Path, sets: &[String]) -> Result<Study, Failure> {
     Ok(Study::load(path, &sets)?)
 }
 
-fn prepare_dir(dir: &Path) -> Result<(), Failure> {
-    output::prepare_out_dir(dir).map_err(Failure::Input)
+/// Creates and locks `--out DIR` for this run (bad input if it cannot be written).
+fn prepare_dir(dir: &Path) -> Result<output::files::OutLock, Failure> {
+    output::prepare_out_dir(dir).map_err(Failure::Input)?;
+    output::files::lock_out_dir(dir).map_err(Failure::Input)
 }
 
 /// Removes what an earlier run of the same command left in `--out DIR`.
@@ -433,12 +522,11 @@ fn clear_stale(dir: &Path, owned: &[&str]) -> Result<(), Failure> {
 
 /// Says on stderr what a command wrote.
 fn wrote(path: &Path) {
-    eprintln!("wrote {}", path.display());
+    note(&format!("wrote {}", path.display()));
 }
 
 fn write(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text)
-        .map_err(|e| Failure::Run(format!("{}: cannot write: {e}", path.display())))
+    output::files::write_file(path, text.as_bytes()).map_err(Failure::Run)
 }
 
 fn main_inner(cli: Cli) -> Result<(), Failure> {
@@ -473,8 +561,8 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 ("control.target_speed", &target_speed),
             ];
             let scenario = resolve(&common, &flags)?;
+            let _lock = out.as_deref().map(prepare_dir).transpose()?;
             if let Some(dir) = &out {
-                prepare_dir(dir)?;
                 clear_stale(dir, output::owned::RUN)?;
             }
             if let Some(file) = &animate {
@@ -492,10 +580,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             };
             let json = output::run_json(&scenario, &run);
             if let Some(samples) = &samples {
-                // Poses once, for poses.csv and the player alike.
-                let poses = setup.poses(samples);
+                // Poses in memory only for the player; poses.csv streams them.
+                let poses = animate.as_ref().and_then(|_| setup.poses(samples));
                 if let Some(dir) = &out {
-                    let tree = setup.multibody.as_deref().zip(poses.as_deref());
+                    let tree = setup.multibody.as_deref().map(|t| (t, poses.as_deref()));
                     let files =
                         output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
                             .map_err(Failure::Run)?;
@@ -511,9 +599,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Csv => print!("{}", output::run_csv(&scenario, &run)),
-                Format::Table => print!("{}", output::run_table(&scenario, &run)),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Csv => emit(&output::run_csv(&scenario, &run))?,
+                Format::Table => emit(&output::run_table(&scenario, &run))?,
             }
         }
         Command::Sweep {
@@ -525,8 +613,8 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             format,
         } => {
             let study = load_study(&study, &sets)?;
+            let _lock = out.as_deref().map(prepare_dir).transpose()?;
             if let Some(dir) = out.as_deref().filter(|_| !resume) {
-                prepare_dir(dir)?;
                 clear_stale(dir, output::owned::SWEEP)?;
             }
             let progress = std::io::stderr().is_terminal();
@@ -544,7 +632,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let mut json = summary.to_json();
             json["units"] = units.clone().into();
             for w in dicycle::study::classify::missing_boundaries(&study, &summary.boundaries) {
-                eprintln!("warning: {w}");
+                note(&format!("warning: {w}"));
             }
             if let Some(dir) = &out {
                 wrote(&dir.join("study.json"));
@@ -562,11 +650,13 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Table | Format::Csv => print!(
-                    "{}",
-                    output::sweep_table(&study.name, &json, &units, started.elapsed())
-                ),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Table | Format::Csv => emit(&output::sweep_table(
+                    &study.name,
+                    &json,
+                    &units,
+                    started.elapsed(),
+                ))?,
             }
         }
         Command::Optimize {
@@ -592,11 +682,13 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             units.insert("improvement".into(), objective.1.into());
             json["units"] = units.clone().into();
             match format {
-                Format::Json => println!("{json:#}"),
-                Format::Table | Format::Csv => print!(
-                    "{}",
-                    output::optimize_table(&study.name, &json, &units, objective)
-                ),
+                Format::Json => emit(&format!("{json:#}\n"))?,
+                Format::Table | Format::Csv => emit(&output::optimize_table(
+                    &study.name,
+                    &json,
+                    &units,
+                    objective,
+                ))?,
             }
         }
         Command::Control { action } => control(action)?,
@@ -628,9 +720,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 .as_deref()
                 .unwrap_or("models/seed-transporter.toml (built in)");
             match format {
-                Format::Json => println!("{:#}", output::multibody::inspect_json(source, &tree)),
+                Format::Json => emit(&format!(
+                    "{:#}\n",
+                    output::multibody::inspect_json(source, &tree)
+                ))?,
                 Format::Table | Format::Csv => {
-                    print!("{}", output::multibody::inspect_table(source, &tree))
+                    emit(&output::multibody::inspect_table(source, &tree))?
                 }
             }
         }
@@ -640,29 +735,35 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let mut last = started;
             let mut progress = |i: usize, title: &str| {
                 if i > 0 {
-                    eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+                    note(&format!(
+                        "      done in {:.2} s",
+                        last.elapsed().as_secs_f64()
+                    ));
                 }
                 last = std::time::Instant::now();
-                eprintln!("[{}/{steps}] {title}", i + 1);
+                note(&format!("[{}/{steps}] {title}", i + 1));
             };
             let since = std::time::SystemTime::now();
             dicycle::report::report(&out, &mut progress)?;
-            eprintln!("      done in {:.2} s", last.elapsed().as_secs_f64());
+            note(&format!(
+                "      done in {:.2} s",
+                last.elapsed().as_secs_f64()
+            ));
             output::owned::written_since(&out, since)
                 .iter()
                 .for_each(|f| wrote(f));
-            println!(
-                "report written to {} in {:.1} s",
+            emit(&format!(
+                "report written to {} in {:.1} s\n",
                 out.join("index.html").display(),
                 started.elapsed().as_secs_f64()
-            );
+            ))?;
         }
         Command::Linearize { common, format } => {
             let scenario = resolve(&common, &[])?;
             let p = scenario.planar()?;
             match format {
-                Format::Json => println!("{:#}", output::linearize_json(&scenario, &p)),
-                Format::Table | Format::Csv => print!("{}", output::linearize_table(&scenario, &p)),
+                Format::Json => emit(&format!("{:#}\n", output::linearize_json(&scenario, &p)))?,
+                Format::Table | Format::Csv => emit(&output::linearize_table(&scenario, &p))?,
             }
         }
     }
@@ -670,16 +771,49 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print to stdout, usage errors to stderr (exit 2).
+        Err(e) => {
+            let printed = e.print().and_then(|()| std::io::stdout().flush());
+            return match (e.use_stderr(), printed) {
+                (true, _) => ExitCode::from(2),
+                (false, Err(io)) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    note(&format!("error: stdout: cannot write: {io}"));
+                    ExitCode::from(1)
+                }
+                (false, _) => ExitCode::SUCCESS,
+            };
+        }
+    };
     match main_inner(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) | Err(Failure::Closed) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
+            note(&format!("error: {}", one_line(&msg)));
             ExitCode::from(2)
         }
         Err(Failure::Run(msg)) => {
-            eprintln!("error: {msg}");
+            note(&format!("error: {}", one_line(&msg)));
             ExitCode::from(1)
         }
     }
+}
+
+/// Messages are one line of at most 1,000 characters: control characters that a value
+/// brought in are shown escaped, and a huge echoed value is cut.
+fn one_line(msg: &str) -> String {
+    let mut s = String::with_capacity(msg.len().min(1100));
+    for c in msg.chars() {
+        if s.len() >= 1000 {
+            s.push_str("...");
+            break;
+        }
+        match c {
+            '\n' => s.push_str("\\n"),
+            '\r' => s.push_str("\\r"),
+            c if c.is_control() && c != '\t' => s.extend(c.escape_unicode()),
+            c => s.push(c),
+        }
+    }
+    s
 }

@@ -18,6 +18,7 @@ pub const RUN: &[&str] = &[
 /// `sweep --out DIR` (and `refine-<i>.csv`, see [`is_owned`]).
 pub const SWEEP: &[&str] = &[
     "variants.csv",
+    "variants.csv.sha256",
     "study.json",
     "summary.json",
     "sweep.svg",
