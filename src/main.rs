@@ -14,7 +14,8 @@ use std::process::ExitCode;
 #[command(
     name = "dicycle",
     version,
-    about = "Simulator and design tool for two-wheeled self-balancing transporters"
+    about = "Simulator and design tool for two-wheeled self-balancing transporters",
+    after_help = "Examples:\n  dicycle report --out out/report\n  dicycle simulate --force 82 --beta 5deg\n  dicycle sweep studies/table4.toml\n\nScenario keys for --set: docs/scenarios.md. Studies: docs/studies.md."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -33,7 +34,8 @@ struct ScenarioArgs {
     /// Scenario file (TOML); flags and --set apply on top of it.
     #[arg(long, value_name = "FILE.toml")]
     scenario: Option<PathBuf>,
-    /// Override any scenario key, e.g. --set vehicle.user_mass=80 (repeatable, applied in order).
+    /// Override any scenario key, e.g. --set vehicle.user_mass=80 (repeatable, applied in
+    /// order). Every key and its units: docs/scenarios.md.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// User lean beta relative to the transporter, radians or with a unit (5deg) [default: 5deg].
@@ -46,6 +48,9 @@ struct ScenarioArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one scenario until the rider falls, x_max is reached or t_end.
+    #[command(
+        after_help = "Examples:\n  dicycle simulate --force 82 --beta 5deg\n  dicycle simulate --scenario scenarios/fig11-simulationx-initial.toml --out out/fig11 --plot\n  dicycle simulate --scenario scenarios/cruise-limit.toml --animate out/cruise.html"
+    )]
     Simulate {
         #[command(flatten)]
         common: ScenarioArgs,
@@ -79,6 +84,7 @@ enum Command {
         /// The rider's speed command for the controller, m/s or with a unit (15km/h).
         #[arg(long = "target-speed", allow_hyphen_values = true)]
         target_speed: Option<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
         /// Write trajectory.csv (every output.dt), scenario.toml and summary.json here.
@@ -93,6 +99,9 @@ enum Command {
         animate: Option<PathBuf>,
     },
     /// Run a study: every variant in parallel, streamed to DIR/variants.csv.
+    #[command(
+        after_help = "Examples:\n  dicycle sweep studies/table4.toml\n  dicycle sweep studies/table4.toml --set vehicle.user_mass=100 --set vary.input.force=30:200:0.5\n  dicycle sweep studies/table5-iteration1.toml --out out/t5 --plot"
+    )]
     Sweep {
         /// Study file (TOML).
         study: PathBuf,
@@ -106,33 +115,47 @@ enum Command {
         /// sweep.png and, for two keys, heatmap.svg and heatmap.png.
         #[arg(long, requires = "out")]
         plot: bool,
-        /// Override a study key (max_variants=…) or a base-scenario key (model=…, solver.rtol=…).
+        /// Override a study key (max_variants=…), a varied axis (vary.input.force=30:100:0.5,
+        /// FROM:TO:STEP, or a list [30, 65]) or a base-scenario key (model=…, solver.rtol=…;
+        /// docs/scenarios.md, docs/studies.md).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Search the study's numeric ranges continuously for the best feasible point,
     /// starting from the grid's best.
+    #[command(
+        after_help = "Examples:\n  dicycle optimize studies/table5-iteration1.toml\n  dicycle optimize studies/table5-iteration1.toml --set model=nonlinear --format json"
+    )]
     Optimize {
         /// Study file (TOML) with an objective and, usually, constraints.
         study: PathBuf,
-        /// Override a study or base-scenario key, as for sweep.
+        /// Override a study key, an axis or a base-scenario key, as for sweep
+        /// (docs/scenarios.md, docs/studies.md).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Final mesh as a fraction of each variable's range.
         #[arg(long, default_value_t = 1e-10)]
         tol: f64,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// The balance and speed controller: design, push limit, robustness.
+    #[command(
+        after_help = "Examples:\n  dicycle control design\n  dicycle control push-limit\n  dicycle control robustness --samples 10000"
+    )]
     Control {
         #[command(subcommand)]
         action: ControlCmd,
     },
     /// A component model: every body's mass and inertia, the merged links, the total
     /// mass and the lumped planar equivalent (the seed's A, B, C).
+    #[command(
+        after_help = "Examples:\n  dicycle inspect\n  dicycle inspect models/analytic-equivalent.toml --set parts.wheel1.mass=20kg"
+    )]
     Inspect {
         /// Component file (TOML) [default: models/seed-transporter.toml, built in].
         file: Option<String>,
@@ -142,20 +165,28 @@ enum Command {
         /// Override a part, e.g. --set parts.wheel1.mass=20 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Reproduce the seed report: run every bundled scenario and study into DIR, with
     /// figures, tables beside the seed's numbers and animations, in DIR/index.html.
+    #[command(
+        after_help = "Examples:\n  dicycle report --out out/report    # then open out/report/index.html"
+    )]
     Report {
         /// Output directory.
         #[arg(long, value_name = "DIR", default_value = "report")]
         out: PathBuf,
     },
     /// The linear model's state-space form, eigenvalues and trim.
+    #[command(
+        after_help = "Examples:\n  dicycle linearize --beta 5deg\n  dicycle linearize --set vehicle.user_mass=80 --format json"
+    )]
     Linearize {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
@@ -164,36 +195,53 @@ enum Command {
 #[derive(Subcommand)]
 enum ControlCmd {
     /// LQR gains K (F = -K·e), the Riccati solution P and the closed-loop poles.
+    #[command(
+        after_help = "Examples:\n  dicycle control design\n  dicycle control design --q 1,1,100,1 --r 0.001 --format json"
+    )]
     Design {
         #[command(flatten)]
         common: ScenarioArgs,
-        /// Diagonal of Q for e = [x, xdot, theta, thetadot] [default: 1,1,10,1].
+        /// Diagonal of the state weight Q for e = [x, xdot, theta, thetadot], comma-separated,
+        /// in 1/m^2, 1/(m/s)^2, 1/rad^2, 1/(rad/s)^2 [default: 1,1,10,1].
         #[arg(long, allow_hyphen_values = true)]
         q: Option<String>,
-        /// R [default: 0.01].
+        /// Weight R on the force, 1/N^2, in J = ∫ eᵀQe + R·F² dt [default: 0.01].
         #[arg(long, allow_hyphen_values = true)]
         r: Option<String>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
-    /// The largest push (0.2 s at t = 5 s by default) the controlled rider survives, by bisection.
+    /// The largest push (0.2 s at t = 5 s by default), forward and backward, after which the
+    /// controlled rider stays up and within 20 km/h, by bisection.
+    #[command(
+        after_help = "Examples:\n  dicycle control push-limit\n  dicycle control push-limit --set vehicle.user_mass=100 --format json"
+    )]
     PushLimit {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
     /// Monte Carlo over riders (mass 40-120 kg, L_G 0.8-1.2 m, lean ±0.1 rad) on fixed gains.
+
+    #[command(
+        after_help = "Examples:\n  dicycle control robustness --samples 10000\n  dicycle control robustness --samples 1000 --seed 7 --out out/mc"
+    )]
     Robustness {
         #[command(flatten)]
         common: ScenarioArgs,
+        /// Number of riders sampled.
         #[arg(long, default_value_t = 1000)]
         samples: u64,
+        /// Random seed; the same seed gives the same riders on any thread count.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Write robustness.csv (every sample) and summary.json here.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
@@ -255,18 +303,38 @@ fn control(action: ControlCmd) -> Result<(), Failure> {
                 ],
                 &[],
             )?;
-            let limit = cs::push_limit(&scenario)?;
+            let limits = cs::push_limits(&scenario)?;
             let json = serde_json::json!({
-                "push_limit": limit,
-                "units": {"push_limit.force": "N", "push_limit.t0": "s", "push_limit.duration": "s"},
+                "push_limits": limits,
+                "units": {"t0": "s", "duration": "s", "speed_limit": "m/s", "forward.force": "N", "forward.max_speed": "m/s", "backward.force": "N", "backward.max_speed": "m/s"},
                 "version": dicycle::VERSION,
             });
             match format {
                 Format::Json => emit(&format!("{json:#}\n"))?,
-                _ => emit(&format!(
-                    "largest push survived: {:.6} N for {} s at t = {} s; 10% more falls: {}\n",
-                    limit.force, limit.duration, limit.t0, limit.falls_at_110_percent
-                ))?,
+                _ => {
+                    let mut text = format!(
+                        "push of {} s at t = {} s; survived = stays up and within 20 km/h ({:.4} m/s)\n",
+                        limits.duration, limits.t0, limits.speed_limit
+                    );
+                    for (name, l) in [("forward", limits.forward), ("backward", limits.backward)] {
+                        text += &format!(
+                            "{name:<8} (F {}) largest survived {:.6} N (max speed {:.4} m/s); more: {}\n",
+                            if l.direction > 0.0 {
+                                "> 0, +x"
+                            } else {
+                                "< 0, -x"
+                            },
+                            l.force,
+                            l.max_speed,
+                            if l.limited_by == "fall" {
+                                "the rider falls"
+                            } else {
+                                "the ride passes 20 km/h"
+                            }
+                        );
+                    }
+                    emit(&text)?
+                }
             }
         }
         ControlCmd::Robustness {
@@ -310,6 +378,9 @@ fn robustness_run(
     };
     // Held until the run is written.
     let _lock = out.map(prepare_dir).transpose()?;
+    if let Some(dir) = out {
+        clear_stale(dir, output::owned::ROBUSTNESS)?;
+    }
     let mut csv = match (out, &path) {
         (Some(_), Some(p)) => {
             let file = std::fs::File::create(p).map_err(cannot)?;
@@ -333,6 +404,8 @@ fn robustness_run(
     let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
     if let Some(dir) = out {
         write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+        wrote(&dir.join("robustness.csv"));
+        wrote(&dir.join("summary.json"));
     }
     Ok((summary, json))
 }
@@ -440,6 +513,18 @@ fn prepare_dir(dir: &Path) -> Result<output::files::OutLock, Failure> {
     output::files::lock_out_dir(dir).map_err(Failure::Input)
 }
 
+/// Removes what an earlier run of the same command left in `--out DIR`.
+fn clear_stale(dir: &Path, owned: &[&str]) -> Result<(), Failure> {
+    output::owned::clear_stale(dir, owned)
+        .map(|_| ())
+        .map_err(Failure::Run)
+}
+
+/// Says on stderr what a command wrote.
+fn wrote(path: &Path) {
+    note(&format!("wrote {}", path.display()));
+}
+
 fn write(path: &Path, text: &str) -> Result<(), Failure> {
     output::files::write_file(path, text.as_bytes()).map_err(Failure::Run)
 }
@@ -477,6 +562,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             ];
             let scenario = resolve(&common, &flags)?;
             let _lock = out.as_deref().map(prepare_dir).transpose()?;
+            if let Some(dir) = &out {
+                clear_stale(dir, output::owned::RUN)?;
+            }
             if let Some(file) = &animate {
                 output::check_out_file("animate", file).map_err(Failure::Input)?;
             }
@@ -496,8 +584,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 let poses = animate.as_ref().and_then(|_| setup.poses(samples));
                 if let Some(dir) = &out {
                     let tree = setup.multibody.as_deref().map(|t| (t, poses.as_deref()));
-                    output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
-                        .map_err(Failure::Run)?;
+                    let files =
+                        output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
+                            .map_err(Failure::Run)?;
+                    files.iter().for_each(|f| wrote(&dir.join(f)));
                 }
                 if let Some(file) = &animate {
                     let scene = output::animate::Scene::of(&setup, &scenario, samples, poses);
@@ -505,6 +595,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                     let data =
                         output::animate::player_json(&title, &scenario, &run, samples, &scene);
                     write(file, &output::animate::animation_html(&data))?;
+                    wrote(file);
                 }
             }
             match format {
@@ -523,6 +614,9 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         } => {
             let study = load_study(&study, &sets)?;
             let _lock = out.as_deref().map(prepare_dir).transpose()?;
+            if let Some(dir) = out.as_deref().filter(|_| !resume) {
+                clear_stale(dir, output::owned::SWEEP)?;
+            }
             let progress = std::io::stderr().is_terminal();
             let opts = sweep::Options {
                 out: out.as_deref(),
@@ -534,18 +628,35 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 sweep::SweepError::Input(m) => Failure::Input(m),
                 sweep::SweepError::Io(m) => Failure::Run(m),
             })?;
-            let json = summary.to_json();
+            let units = sweep::column_units(&study);
+            let mut json = summary.to_json();
+            json["units"] = units.clone().into();
+            for w in dicycle::study::classify::missing_boundaries(&study, &summary.boundaries) {
+                note(&format!("warning: {w}"));
+            }
             if let Some(dir) = &out {
+                wrote(&dir.join("study.json"));
+                for r in json["rounds"].as_array().into_iter().flatten() {
+                    if let Some(f) = r["file"].as_str() {
+                        wrote(Path::new(f));
+                    }
+                }
                 write(&dir.join("summary.json"), &format!("{json:#}\n"))?;
+                wrote(&dir.join("summary.json"));
                 if plot {
-                    dicycle::report::figures::sweep_figures(&study, dir)?;
+                    let figs =
+                        dicycle::report::figures::sweep_figures(&study, dir, &summary.boundaries)?;
+                    figs.iter().for_each(|f| wrote(&dir.join(f)));
                 }
             }
             match format {
                 Format::Json => emit(&format!("{json:#}\n"))?,
-                Format::Table | Format::Csv => {
-                    emit(&output::sweep_table(&study.name, &json, started.elapsed()))?
-                }
+                Format::Table | Format::Csv => emit(&output::sweep_table(
+                    &study.name,
+                    &json,
+                    &units,
+                    started.elapsed(),
+                ))?,
             }
         }
         Command::Optimize {
@@ -563,10 +674,21 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 ..Default::default()
             };
             let opt = optimize::optimize(&study, &settings)?;
-            let json = opt.to_json(&study);
+            let mut json = opt.to_json(&study);
+            let mut units = sweep::column_units(&study);
+            let objective = study
+                .objective
+                .map_or(("", ""), |o| (o.metric.path(), o.metric.dim().si_unit()));
+            units.insert("improvement".into(), objective.1.into());
+            json["units"] = units.clone().into();
             match format {
                 Format::Json => emit(&format!("{json:#}\n"))?,
-                Format::Table | Format::Csv => emit(&output::optimize_table(&study.name, &json))?,
+                Format::Table | Format::Csv => emit(&output::optimize_table(
+                    &study.name,
+                    &json,
+                    &units,
+                    objective,
+                ))?,
             }
         }
         Command::Control { action } => control(action)?,
@@ -621,11 +743,15 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 last = std::time::Instant::now();
                 note(&format!("[{}/{steps}] {title}", i + 1));
             };
+            let since = std::time::SystemTime::now();
             dicycle::report::report(&out, &mut progress)?;
             note(&format!(
                 "      done in {:.2} s",
                 last.elapsed().as_secs_f64()
             ));
+            output::owned::written_since(&out, since)
+                .iter()
+                .for_each(|f| wrote(f));
             emit(&format!(
                 "report written to {} in {:.1} s\n",
                 out.join("index.html").display(),
