@@ -140,6 +140,7 @@ fn ride_outcome(s: &Scenario) -> Result<(bool, f64), ScenarioError> {
 /// Bisects the push force in both directions between a ride that stays up within the
 /// speed limit and one that falls or speeds, to 1e-9 relative.
 pub fn push_limits(base: &Scenario) -> Result<PushLimits, ScenarioError> {
+    require_controller(base, "push-limit")?;
     let push = base.input.push.unwrap_or(Push {
         force: 200.0,
         t0: 5.0,
