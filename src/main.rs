@@ -580,20 +580,23 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             };
             let json = output::run_json(&scenario, &run);
             if let Some(samples) = &samples {
-                // Poses in memory only for the player; poses.csv streams them.
-                let poses = animate.as_ref().and_then(|_| setup.poses(samples));
+                // Poses in memory only for the player's frames; poses.csv streams them.
+                let frames = output::animate::frames(samples);
+                let poses = animate.as_ref().and_then(|_| setup.poses(&frames));
                 if let Some(dir) = &out {
-                    let tree = setup.multibody.as_deref().map(|t| (t, poses.as_deref()));
+                    let same = frames.len() == samples.len();
+                    let rows = poses.as_deref().filter(|_| same);
+                    let tree = setup.multibody.as_deref().map(|t| (t, rows));
                     let files =
                         output::write_run_dir(dir, &scenario, &run, samples, &json, tree, plot)
                             .map_err(Failure::Run)?;
                     files.iter().for_each(|f| wrote(&dir.join(f)));
                 }
                 if let Some(file) = &animate {
-                    let scene = output::animate::Scene::of(&setup, &scenario, samples, poses);
+                    let scene = output::animate::Scene::of(&setup, &scenario, &frames, poses);
                     let title = output::run_title(&scenario);
                     let data =
-                        output::animate::player_json(&title, &scenario, &run, samples, &scene);
+                        output::animate::player_json(&title, &scenario, &run, &frames, &scene);
                     write(file, &output::animate::animation_html(&data))?;
                     wrote(file);
                 }

@@ -223,6 +223,26 @@ fn round6(v: f64) -> f64 {
     (v * 1e6).round() / 1e6
 }
 
+/// The most frames a player page carries: at 60 frames a second that is over 5 minutes
+/// of real-time playback, and it keeps a page of a million-sample run to a few MB.
+pub const MAX_FRAMES: usize = 20_000;
+
+/// The samples a player shows: all of them, or, past [`MAX_FRAMES`], every k-th one
+/// and the last (the end state is always shown).
+pub fn frames(samples: &[Sample]) -> std::borrow::Cow<'_, [Sample]> {
+    if samples.len() <= MAX_FRAMES {
+        return std::borrow::Cow::Borrowed(samples);
+    }
+    let k = samples.len().div_ceil(MAX_FRAMES - 1);
+    let mut out: Vec<Sample> = samples.iter().step_by(k).copied().collect();
+    if let Some(last) = samples.last()
+        && out.last().is_none_or(|s| s.t < last.t)
+    {
+        out.push(*last);
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 /// The player's input: the samples the run's trajectory.csv holds, the end the JSON
 /// reports, and the scene. Keys and units: docs/formats.md.
 pub fn player_json(
@@ -293,4 +313,26 @@ pub fn animation_html(data: &Value) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>{title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 1em; color: #2e3440; }}\n{PLAYER_CSS}</style>\n</head>\n<body>\n{}<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n",
         player_fragment("run", data)
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_run_is_thinned_to_max_frames_keeping_both_ends() {
+        let sample = |i: usize| Sample {
+            t: i as f64,
+            y: crate::ode::State::<4>::zeros(),
+            force: 0.0,
+        };
+        let few: Vec<Sample> = (0..MAX_FRAMES).map(sample).collect();
+        assert!(matches!(frames(&few), std::borrow::Cow::Borrowed(_)));
+        let many: Vec<Sample> = (0..1_000_001).map(sample).collect();
+        let f = frames(&many);
+        assert!(f.len() <= MAX_FRAMES, "{}", f.len());
+        assert_eq!(f[0].t, 0.0);
+        assert_eq!(f.last().unwrap().t, 1_000_000.0);
+        assert!(f.windows(2).all(|w| w[0].t < w[1].t));
+    }
 }
