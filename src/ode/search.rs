@@ -5,12 +5,12 @@
 //! A sign test at the step ends misses a g that crosses zero and comes back within the
 //! step (x grazing x_max, two ẍ = 0 roots close together). An event with a
 //! [`LinearForm`] is a polynomial on the step's dense output, so its roots are isolated
-//! there completely; a cheap bound skips the isolation on the steps where g cannot reach
-//! zero, which is almost all of them.
+//! there completely; a cheap bound on the polynomial skips the isolation on the steps
+//! where g cannot reach zero, which is almost all of them.
 
 use super::events::{Direction, EventSpec, Events, INTERIOR_SAMPLES, LinearForm, MAX_EVENTS};
 use super::find_root;
-use super::poly::MAX_DEGREE;
+use super::poly::{MAX_DEGREE, Poly};
 use super::solver::Dense;
 
 /// Roots an event can contribute per step (every root of a step polynomial).
@@ -103,21 +103,19 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
             terminal: None,
         };
         let specs = self.events.specs();
-        let mut bounds = None;
+        let mut coef = None;
         for i in 0..self.n {
             let spec = &specs[i];
             let ends_cross = crosses(spec.direction, g_old[i], g_new[i]);
             let found = match &self.forms[i] {
                 Some(form) => {
-                    let (ky, kdy) = bounds.get_or_insert_with(|| dense.variation_bounds());
-                    let tp = time_poly(&form.c, dense.t0, dense.h());
-                    let reach =
-                        form.a.abs().dot(ky) + form.b.abs().dot(kdy) + tp[1].abs() + tp[2].abs();
-                    // g cannot reach zero on this step.
-                    if !ends_cross && g_old[i].abs() > reach {
+                    let coef = coef.get_or_insert_with(|| dense.coefficients());
+                    let p = Self::step_poly(form, dense, coef, g_old[i]);
+                    // |p(s) − p(0)| ≤ Σ_{j≥1} |c_j| on [0, 1]: g cannot reach zero.
+                    if !ends_cross && g_old[i].abs() > p.variation_bound() {
                         continue;
                     }
-                    self.polynomial(i, spec, form, &tp, dense, g_old[i], &mut hits)
+                    Self::polynomial(i, spec, &p, dense, &mut hits)
                 }
                 None => self.sampled(i, spec, dense, g_old[i], g_new[i], &mut hits),
             };
@@ -132,24 +130,30 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         hits
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn polynomial<const S: usize, const D: usize>(
-        &self,
-        i: usize,
-        spec: &EventSpec,
+    /// g on the step as a polynomial in s, starting where the last step left it (so a
+    /// root the last step reported at its end is not found again).
+    fn step_poly<const S: usize, const D: usize>(
         form: &LinearForm<N>,
-        tp: &[f64; 3],
         dense: &Dense<'_, N, S, D>,
+        coef: &[crate::ode::State<N>; D],
         g0: f64,
-        hits: &mut Hits,
-    ) -> bool {
-        let mut p = dense.poly(&form.a, &form.b);
+    ) -> Poly {
+        let tp = time_poly(&form.c, dense.t0, dense.h());
+        let mut p = dense.poly(coef, &form.a, &form.b);
         p.deg = p.deg.max(2);
+        p.c[0] = g0;
         p.c[1] += tp[1];
         p.c[2] += tp[2];
-        // The polynomial starts where the last step left g, so a root the last step
-        // reported at its end is not found again.
-        p.c[0] = g0;
+        p
+    }
+
+    fn polynomial<const S: usize, const D: usize>(
+        i: usize,
+        spec: &EventSpec,
+        p: &Poly,
+        dense: &Dense<'_, N, S, D>,
+        hits: &mut Hits,
+    ) -> bool {
         let roots = p.roots(0.0, 1.0);
         let (t0, h) = (dense.t0, dense.h());
         let mut found = false;

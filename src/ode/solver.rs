@@ -366,44 +366,31 @@ impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
         self.h
     }
 
-    /// `a·y(s) + b·ẏ(s)` over the step as a polynomial in `s = (t − t0)/h`.
-    pub fn poly(&self, a: &State<N>, b: &State<N>) -> Poly {
+    /// The step's dense output in monomial form: `y(s) = y0 + h·Σ_j Y_j·s^(j+1)`, so
+    /// `ẏ(s) = Σ_j (j+1)·Y_j·s^j`. Computed once a step for every linear event.
+    pub fn coefficients(&self) -> [State<N>; D] {
+        let mut y = [State::<N>::zeros(); D];
+        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
+            for (yj, &pij) in y.iter_mut().zip(pi.iter()) {
+                if pij != 0.0 {
+                    yj.axpy(pij, ki, 1.0);
+                }
+            }
+        }
+        y
+    }
+
+    /// `a·y(s) + b·ẏ(s)` over the step as a polynomial in `s = (t − t0)/h`, from
+    /// [`Dense::coefficients`].
+    pub fn poly(&self, coef: &[State<N>; D], a: &State<N>, b: &State<N>) -> Poly {
         let mut p = Poly::zero();
         p.deg = D;
         p.c[0] = a.dot(self.y0);
-        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
-            let (ak, bk) = (self.h * a.dot(ki), b.dot(ki));
-            if ak == 0.0 && bk == 0.0 {
-                continue;
-            }
-            for (j, &pij) in pi.iter().enumerate() {
-                p.c[j + 1] += ak * pij;
-                p.c[j] += (j + 1) as f64 * bk * pij;
-            }
+        for (j, yj) in coef.iter().enumerate() {
+            p.c[j + 1] += self.h * a.dot(yj);
+            p.c[j] += (j + 1) as f64 * b.dot(yj);
         }
         p
-    }
-
-    /// Per state component, bounds on how far `y` and `ẏ` can move from their values at
-    /// the step's start: `|a·y(s) + b·ẏ(s) − (a·y(0) + b·ẏ(0))| ≤ |a|·ky + |b|·kdy` for
-    /// `s ∈ [0, 1]`. The cheap test that lets most steps skip root isolation.
-    pub fn variation_bounds(&self) -> (State<N>, State<N>) {
-        let (mut ky, mut kdy) = (State::<N>::zeros(), State::<N>::zeros());
-        for (ki, pi) in self.k.iter().zip(self.p.iter()) {
-            let (mut wy, mut wdy) = (0.0, 0.0);
-            for (j, &pij) in pi.iter().enumerate() {
-                wy += pij.abs();
-                if j > 0 {
-                    wdy += (j + 1) as f64 * pij.abs();
-                }
-            }
-            if wy != 0.0 {
-                let ak = ki.abs();
-                ky.axpy(self.h * wy, &ak, 1.0);
-                kdy.axpy(wdy, &ak, 1.0);
-            }
-        }
-        (ky, kdy)
     }
 
     /// State and its time derivative at `t`.
