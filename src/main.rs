@@ -310,25 +310,25 @@ fn robustness_run(
     };
     // Held until the run is written.
     let _lock = out.map(prepare_dir).transpose()?;
-    let mut csv = match (out, &path) {
-        (Some(_), Some(p)) => {
-            let file = std::fs::File::create(p).map_err(cannot)?;
-            let mut w = std::io::BufWriter::new(file);
-            writeln!(w, "{}", cs::SAMPLE_CSV_HEADER).map_err(cannot)?;
-            Some(w)
+    // Streamed under a temporary name: a killed run leaves no torn robustness.csv.
+    let mut csv = match &path {
+        Some(p) => {
+            let mut s = output::files::Staged::new(p).map_err(Failure::Run)?;
+            writeln!(s.w, "{}", cs::SAMPLE_CSV_HEADER).map_err(cannot)?;
+            Some(s)
         }
-        _ => None,
+        None => None,
     };
     let summary = cs::robustness_each(scenario, n, seed, |block| match csv.as_mut() {
-        Some(w) => w.write_all(cs::sample_csv_rows(block).as_bytes()),
+        Some(s) => s.w.write_all(cs::sample_csv_rows(block).as_bytes()),
         None => Ok(()),
     })
     .map_err(|e| match e {
         cs::RobustnessError::Scenario(e) => Failure::from(e),
         cs::RobustnessError::Sink(e) => cannot(e),
     })?;
-    if let Some(mut w) = csv {
-        w.flush().map_err(cannot)?;
+    if let Some(s) = csv {
+        s.commit().map_err(Failure::Run)?;
     }
     let json = serde_json::json!({ "robustness": summary, "version": dicycle::VERSION });
     if let Some(dir) = out {

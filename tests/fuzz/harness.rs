@@ -183,14 +183,20 @@ pub fn scenario(bytes: &[u8]) {
     check_memory();
 }
 
-/// Target `set`: the first line picks a bundled scenario (by its first byte; past the
-/// last one: none), every further line is one `--set KEY=VALUE`.
+/// Target `set`: the first line names a bundled scenario (`push.toml`; empty: none;
+/// anything else picks one by its first byte), every further line is one `--set KEY=VALUE`.
 pub fn set(bytes: &[u8]) {
     let text = text(bytes);
     let mut lines = text.split('\n');
-    let pick = lines.next().and_then(|l| l.bytes().next()).unwrap_or(0) as usize;
-    let bases = bundled("scenarios");
-    let base = bases.get(pick % (bases.len() + 1)).map(|(_, t)| t.as_str());
+    let first = lines.next().unwrap_or("");
+    static BASES: std::sync::OnceLock<Vec<(String, String)>> = std::sync::OnceLock::new();
+    let bases = BASES.get_or_init(|| bundled("scenarios"));
+    let pick = match bases.iter().position(|(n, _)| n == first) {
+        Some(i) => i,
+        None if first.is_empty() => bases.len(),
+        None => first.as_bytes()[0] as usize % (bases.len() + 1),
+    };
+    let base = bases.get(pick).map(|(_, t)| t.as_str());
     let mut sets = vec![];
     for line in lines {
         match split_assignment(line) {
