@@ -37,11 +37,11 @@ for t in "${targets[@]}"; do
     for d in corpus/$t regressions/$t; do
         if [ -d "$d" ] && [ -n "$(ls -A "$d")" ]; then cp "$d"/* "$in"/; fi
     done
-    # -t: a run is capped in the harness (5 s simulated, 50,000 steps), so 20 s is a hang;
-    # -m: 2 GiB of memory.
+    # -t: a run is capped in the harness (5 s simulated, 50,000 steps), so 20 s is a hang.
+    # Memory: the harness checks resident memory (MAX_RSS); AFL's -m limits address
+    # space, which rayon's thread stacks exceed, and every case then times out.
     AFL_NO_UI=1 AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 \
-        AFL_SKIP_BIN_CHECK=1 AFL_FORKSRV_INIT_TMOUT=60000 \
-        cargo afl fuzz -V "$secs" -t 20000 -m 2048 -x toml.dict -i "$in" -o "$out" \
+        cargo afl fuzz -V "$secs" -t 20000 -x toml.dict -i "$in" -o "$out" \
         "target/release/$t" >"$out.log" 2>&1 || { tail -20 "$out.log"; status=1; }
     found=$(find "$out/default/crashes" "$out/default/hangs" -name 'id:*' 2>/dev/null || true)
     execs=$(sed -n 's/^execs_done *: //p' "$out/default/fuzzer_stats" 2>/dev/null || echo 0)

@@ -352,9 +352,13 @@ pub fn parse_value(text: &str) -> toml::Value {
 pub fn split_assignment(arg: &str) -> Result<(String, String), ScenarioError> {
     match arg.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().into(), v.into())),
+        // Named by the flag: the argument may be empty or all value ("=5").
         _ => Err(ScenarioError::Field {
-            key: arg.into(),
-            msg: "expected key=value, such as input.force=82".into(),
+            key: "--set".into(),
+            msg: format!(
+                "{:?} is not KEY=VALUE: expected such as input.force=82",
+                shorten(arg, 100)
+            ),
         }),
     }
 }

@@ -6,12 +6,12 @@
 //! `DICYCLE_FUZZ_CASES=N` sets the generated cases per target (a longer campaign),
 //! `DICYCLE_FUZZ_SEED=S` (or `random`) the seed.
 
+#[path = "fuzz/cli.rs"]
+mod cli;
 #[path = "fuzz/harness.rs"]
 mod harness;
 #[path = "fuzz/mutate.rs"]
 mod mutate;
-#[path = "fuzz/cli.rs"]
-mod cli;
 
 use mutate::Rng;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -25,9 +25,13 @@ use std::time::{Duration, Instant};
 const HANG: Duration = Duration::from_secs(120);
 
 /// Generated cases per target: `DICYCLE_FUZZ_CASES`, else `release` (what CI runs,
-/// `cargo test --release`), a fifth of it in a debug build.
+/// `cargo test --release`), a twentieth of it in a debug build.
 pub fn cases(release: u64) -> u64 {
-    let default = if cfg!(debug_assertions) { release / 5 } else { release };
+    let default = if cfg!(debug_assertions) {
+        release / 20
+    } else {
+        release
+    };
     std::env::var("DICYCLE_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -42,7 +46,9 @@ pub fn seed(target: &str) -> u64 {
         Ok(s) => s.parse().unwrap_or(0x5eed),
         Err(_) => 0x5eed,
     };
-    let s = target.bytes().fold(base, |h, b| h.rotate_left(5) ^ b as u64);
+    let s = target
+        .bytes()
+        .fold(base, |h, b| h.rotate_left(5) ^ b as u64);
     eprintln!("fuzz {target}: seed {s}");
     s
 }
@@ -51,9 +57,9 @@ pub fn seed(target: &str) -> u64 {
 pub fn save_failure(target: &str, input: &[u8]) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fuzz-failures");
     std::fs::create_dir_all(&dir).expect("target dir");
-    let hash = input
-        .iter()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100_0000_01b3));
+    let hash = input.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x100_0000_01b3)
+    });
     let path = dir.join(format!("{target}-{hash:016x}"));
     std::fs::write(&path, input).expect("write the failing input");
     path
@@ -63,13 +69,22 @@ pub fn save_failure(target: &str, input: &[u8]) -> PathBuf {
 pub fn corpus(folder: &str) -> Vec<(String, Vec<u8>)> {
     let dir = harness::root().join(folder);
     let mut paths: Vec<_> = match std::fs::read_dir(&dir) {
-        Ok(d) => d.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect(),
+        Ok(d) => d
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_file())
+            .collect(),
         Err(_) => vec![],
     };
     paths.sort();
     paths
         .iter()
-        .map(|p| (p.display().to_string(), std::fs::read(p).expect("corpus file")))
+        .map(|p| {
+            (
+                p.display().to_string(),
+                std::fs::read(p).expect("corpus file"),
+            )
+        })
         .collect()
 }
 
@@ -86,7 +101,10 @@ fn drive(target: &str, inputs: impl Iterator<Item = (String, Vec<u8>)>, f: fn(&[
             if at != u64::MAX && epoch.elapsed().as_millis() as u64 > at + HANG.as_millis() as u64 {
                 let (name, input) = c.lock().map(|g| g.clone()).unwrap_or_default();
                 let path = save_failure(&t, &input);
-                eprintln!("fuzz {t}: {name} hangs (over {HANG:?}); input saved to {}", path.display());
+                eprintln!(
+                    "fuzz {t}: {name} hangs (over {HANG:?}); input saved to {}",
+                    path.display()
+                );
                 std::process::exit(3);
             }
         }
@@ -100,7 +118,11 @@ fn drive(target: &str, inputs: impl Iterator<Item = (String, Vec<u8>)>, f: fn(&[
         let result = catch_unwind(AssertUnwindSafe(|| f(&input)));
         if t0.elapsed() > Duration::from_secs(5) {
             let path = save_failure(&format!("slow-{target}"), &input);
-            eprintln!("fuzz {target}: {name} took {:.1?} ({})", t0.elapsed(), path.display());
+            eprintln!(
+                "fuzz {target}: {name} took {:.1?} ({})",
+                t0.elapsed(),
+                path.display()
+            );
         }
         if let Err(p) = result {
             let path = save_failure(target, &input);
@@ -123,7 +145,13 @@ fn drive(target: &str, inputs: impl Iterator<Item = (String, Vec<u8>)>, f: fn(&[
 }
 
 /// Seeds, kept regressions, then `n` mutants of the seeds.
-fn campaign(target: &str, seeds: Vec<(String, Vec<u8>)>, n: u64, f: fn(&[u8]), make: fn(&[u8], &mut Rng) -> Vec<u8>) {
+fn campaign(
+    target: &str,
+    seeds: Vec<(String, Vec<u8>)>,
+    n: u64,
+    f: fn(&[u8]),
+    make: fn(&[u8], &mut Rng) -> Vec<u8>,
+) {
     let mut fixed = seeds.clone();
     fixed.extend(corpus(&format!("fuzz/corpus/{target}")));
     fixed.extend(corpus(&format!("fuzz/regressions/{target}")));
@@ -150,25 +178,61 @@ fn bundled(folder: &str) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn fuzz_scenario_files() {
-    campaign("scenario", bundled("scenarios"), cases(1500), harness::scenario, toml_mutant);
+    campaign(
+        "scenario",
+        bundled("scenarios"),
+        cases(10_000),
+        harness::scenario,
+        toml_mutant,
+    );
 }
 
 #[test]
 fn fuzz_set_overrides() {
-    campaign("set", vec![], cases(1500), harness::set, |_, rng| mutate::set_input(rng));
+    campaign("set", vec![], cases(5_000), harness::set, |_, rng| {
+        mutate::set_input(rng)
+    });
 }
 
 #[test]
 fn fuzz_study_files() {
-    campaign("study", bundled("studies"), cases(600), harness::study, toml_mutant);
+    campaign(
+        "study",
+        bundled("studies"),
+        cases(5_000),
+        harness::study,
+        toml_mutant,
+    );
 }
 
 #[test]
 fn fuzz_component_files() {
-    campaign("components", bundled("models"), cases(1000), harness::components, toml_mutant);
+    campaign(
+        "components",
+        bundled("models"),
+        cases(10_000),
+        harness::components,
+        toml_mutant,
+    );
 }
 
 #[test]
 fn fuzz_command_line() {
-    cli::campaign(cases(150));
+    cli::campaign(cases(200));
+}
+
+/// Found by AFL++ (target `set`): an empty `--set ""` failed with ": expected
+/// key=value", naming nothing.
+#[test]
+fn a_set_argument_without_a_key_names_the_flag() {
+    for arg in ["", "=5", "  =x", "input.force"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_dicycle"))
+            .args(["simulate", "--set", arg])
+            .output()
+            .expect("run dicycle");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{arg:?}: {stderr}");
+        assert!(stderr.starts_with("error: --set: \""), "{arg:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    }
 }

@@ -31,7 +31,8 @@ fn run(args: &[&str]) {
 fn kill_when_written(mut child: Child, out: &Path, names: &[&str]) {
     let started = Instant::now();
     while child.try_wait().expect("try_wait").is_none() {
-        if names.iter().any(|n| out.join(n).exists()) || started.elapsed() > Duration::from_secs(60) {
+        if names.iter().any(|n| out.join(n).exists()) || started.elapsed() > Duration::from_secs(60)
+        {
             child.kill().expect("SIGKILL");
             break;
         }
@@ -63,7 +64,11 @@ fn a_killed_robustness_run_leaves_no_torn_csv() {
     };
     let a = args(&killed);
     let a: Vec<&str> = a.iter().map(String::as_str).collect();
-    kill_when_written(spawn(&a), &killed, &["robustness.csv", ".robustness.csv.tmp"]);
+    kill_when_written(
+        spawn(&a),
+        &killed,
+        &["robustness.csv", ".robustness.csv.tmp"],
+    );
     let c = args(&clean);
     run(&c.iter().map(String::as_str).collect::<Vec<_>>());
     whole_or_absent(&killed, &clean, "robustness.csv");
@@ -91,7 +96,11 @@ fn a_killed_simulation_leaves_no_torn_trajectory() {
     };
     let a = args(&killed);
     let a: Vec<&str> = a.iter().map(String::as_str).collect();
-    kill_when_written(spawn(&a), &killed, &[".trajectory.csv.tmp", "trajectory.csv"]);
+    kill_when_written(
+        spawn(&a),
+        &killed,
+        &[".trajectory.csv.tmp", "trajectory.csv"],
+    );
     let c = args(&clean);
     run(&c.iter().map(String::as_str).collect::<Vec<_>>());
     whole_or_absent(&killed, &clean, "trajectory.csv");
@@ -100,7 +109,10 @@ fn a_killed_simulation_leaves_no_torn_trajectory() {
         let (k, c) = (read(&killed.join(name)), read(&clean.join(name)));
         // scenario.toml and summary.json name their own folder.
         let k = String::from_utf8_lossy(&k).replace("kill-simulate", "kill-simulate-clean");
-        assert!(k.as_bytes() == c.as_slice(), "{name} after a killed run differs");
+        assert!(
+            k.as_bytes() == c.as_slice(),
+            "{name} after a killed run differs"
+        );
     }
     assert!(!killed.join(".trajectory.csv.tmp").exists());
 }

@@ -43,7 +43,11 @@ const FORMATS: &[&str] = &["table", "json", "csv", "yaml"];
 
 fn value(rng: &mut Rng) -> String {
     match rng.below(3) {
-        0 => rng.pick(&["0", "5", "-5", "82", "15", "5deg", "20km/h", "1e-200", "1e300", "nan", "-1"]).to_string(),
+        0 => rng
+            .pick(&[
+                "0", "5", "-5", "82", "15", "5deg", "20km/h", "1e-200", "1e300", "nan", "-1",
+            ])
+            .to_string(),
         _ => mutate::set_value(rng),
     }
 }
@@ -64,15 +68,29 @@ fn common(rng: &mut Rng, args: &mut Vec<String>) {
 
 fn simulate(rng: &mut Rng, out: &Path, args: &mut Vec<String>) {
     const FLAGS: &[&str] = &[
-        "--force", "--theta0", "--t-end", "--rtol", "--atol", "--target-speed", "--model", "--stop",
-        "--controller", "--components", "--format", "--out", "--plot", "--animate",
+        "--force",
+        "--theta0",
+        "--t-end",
+        "--rtol",
+        "--atol",
+        "--target-speed",
+        "--model",
+        "--stop",
+        "--controller",
+        "--components",
+        "--format",
+        "--out",
+        "--plot",
+        "--animate",
     ];
     common(rng, args);
     for _ in 0..rng.below(5) {
         let flag = *rng.pick(FLAGS);
         args.push(flag.into());
         let v = match flag {
-            "--model" => rng.pick(&["linear", "nonlinear", "multibody", "x"]).to_string(),
+            "--model" => rng
+                .pick(&["linear", "nonlinear", "multibody", "x"])
+                .to_string(),
             "--stop" => rng.pick(&["theta", "handlebar", "x"]).to_string(),
             "--controller" => rng.pick(&["none", "lqr", "pid"]).to_string(),
             "--components" => rng.pick(COMPONENTS).to_string(),
@@ -94,7 +112,9 @@ fn study_args(rng: &mut Rng, out: &Path, args: &mut Vec<String>, sweep: bool) {
             1 if !sweep => args.extend(["--tol".into(), value(rng)]),
             1 | 2 => {
                 let key = match rng.below(3) {
-                    0 => rng.pick(&["max_variants", "mode", "name", "vary.input.force"]).to_string(),
+                    0 => rng
+                        .pick(&["max_variants", "mode", "name", "vary.input.force"])
+                        .to_string(),
                     _ => mutate::set_key(rng),
                 };
                 args.extend(["--set".into(), format!("{key}={}", value(rng))]);
@@ -143,7 +163,11 @@ pub fn argv(rng: &mut Rng, out: &Path) -> Vec<String> {
             args.extend(["control".into(), "design".into()]);
             common(rng, &mut args);
             if rng.chance(0.5) {
-                args.extend(["--q".into(), rng.pick(&["1,1,10,1", "0,0,0,0", "1e300,1,1,1", "1,2", "x"]).to_string()]);
+                args.extend([
+                    "--q".into(),
+                    rng.pick(&["1,1,10,1", "0,0,0,0", "1e300,1,1,1", "1,2", "x"])
+                        .to_string(),
+                ]);
             }
             if rng.chance(0.5) {
                 args.extend(["--r".into(), value(rng)]);
@@ -155,7 +179,19 @@ pub fn argv(rng: &mut Rng, out: &Path) -> Vec<String> {
         }
         8 => {
             args.extend(["control".into(), "robustness".into(), "--samples".into()]);
-            args.push(rng.pick(&["0", "1", "3", "20", "18446744073709551615", "100000000", "-1", "x"]).to_string());
+            args.push(
+                rng.pick(&[
+                    "0",
+                    "1",
+                    "3",
+                    "20",
+                    "18446744073709551615",
+                    "100000000",
+                    "-1",
+                    "x",
+                ])
+                .to_string(),
+            );
             common(rng, &mut args);
             if rng.chance(0.3) {
                 args.extend(["--out".into(), out.display().to_string()]);
@@ -170,7 +206,11 @@ pub fn argv(rng: &mut Rng, out: &Path) -> Vec<String> {
     }
     if rng.chance(0.1) {
         let i = rng.below(args.len() + 1);
-        args.insert(i, rng.pick(&["--help", "--version", "--", "-x", ""]).to_string());
+        args.insert(
+            i,
+            rng.pick(&["--help", "--version", "--", "-x", ""])
+                .to_string(),
+        );
     }
     args
 }
@@ -204,7 +244,9 @@ pub fn check(args: &[String], out: &Path) -> Result<(), String> {
     };
     let (stdout, stderr) = (o.join().unwrap(), e.join().unwrap());
     let _ = std::fs::remove_dir_all(out);
-    let code = status.code().ok_or(format!("killed by a signal: {status:?}\n{stderr}"))?;
+    let code = status
+        .code()
+        .ok_or(format!("killed by a signal: {status:?}\n{stderr}"))?;
     if !(0..=2).contains(&code) {
         return Err(format!("exit status {code}\n{stderr}"));
     }
@@ -214,7 +256,9 @@ pub fn check(args: &[String], out: &Path) -> Result<(), String> {
     let errors = stderr.lines().filter(|l| l.starts_with("error:")).count();
     match code {
         0 if errors > 0 => return Err(format!("exit 0 with an error\n{stderr}")),
-        1 | 2 if errors != 1 => return Err(format!("exit {code} without one error line\n{stderr}")),
+        1 | 2 if errors != 1 => {
+            return Err(format!("exit {code} without one error line\n{stderr}"));
+        }
         _ => {}
     }
     if code == 0 && (stdout.contains("NaN") || stdout.contains("inf ") || stdout.contains("null")) {
@@ -232,11 +276,16 @@ fn scratch(i: u64) -> PathBuf {
 pub fn campaign(n: u64) {
     let mut rng = Rng::new(super::seed("cli"));
     let mut cases: Vec<(String, Vec<String>, PathBuf)> = vec![];
-    for (j, (name, b)) in super::corpus("fuzz/regressions/cli").into_iter().enumerate() {
+    for (j, (name, b)) in super::corpus("fuzz/regressions/cli")
+        .into_iter()
+        .enumerate()
+    {
         let text = String::from_utf8_lossy(&b).into_owned();
         let out = scratch(n + j as u64);
         // `{out}` in a kept vector stands for the case's scratch folder.
-        let args = text.lines().map(|a| a.replace("{out}", &out.display().to_string()));
+        let args = text
+            .lines()
+            .map(|a| a.replace("{out}", &out.display().to_string()));
         cases.push((name, args.collect(), out));
     }
     for i in 0..n {
@@ -247,7 +296,10 @@ pub fn campaign(n: u64) {
     for (name, args, out) in &cases {
         if let Err(why) = check(args, out) {
             let path = super::save_failure("cli", args.join("\n").as_bytes());
-            panic!("fuzz cli: {name} {args:?}: {why}\n(saved to {})", path.display());
+            panic!(
+                "fuzz cli: {name} {args:?}: {why}\n(saved to {})",
+                path.display()
+            );
         }
     }
     eprintln!(

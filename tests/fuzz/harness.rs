@@ -45,7 +45,10 @@ pub fn root() -> PathBuf {
     let m = Path::new(env!("CARGO_MANIFEST_DIR"));
     match m.join("scenarios").is_dir() {
         true => m.to_path_buf(),
-        false => m.parent().expect("fuzz/ sits in the repository").to_path_buf(),
+        false => m
+            .parent()
+            .expect("fuzz/ sits in the repository")
+            .to_path_buf(),
     }
 }
 
@@ -138,19 +141,21 @@ fn bounded_run(mut setup: Setup, sampled: bool) {
     let dt = setup.t_end / MAX_SAMPLES;
     let most = (setup.t_end / dt).ceil() + 2.0;
     let result = match sampled {
-        true => setup
-            .run_sampled(dt)
-            .map(|(r, s)| {
-                assert!(s.len() as f64 <= most, "{} samples, at most {most}", s.len());
-                for p in &s {
-                    assert!(
-                        p.t.is_finite() && p.force.is_finite() && p.y.iter().all(|v| v.is_finite()),
-                        "non-finite sample at t = {} in a successful run",
-                        p.t
-                    );
-                }
-                r
-            }),
+        true => setup.run_sampled(dt).map(|(r, s)| {
+            assert!(
+                s.len() as f64 <= most,
+                "{} samples, at most {most}",
+                s.len()
+            );
+            for p in &s {
+                assert!(
+                    p.t.is_finite() && p.force.is_finite() && p.y.iter().all(|v| v.is_finite()),
+                    "non-finite sample at t = {} in a successful run",
+                    p.t
+                );
+            }
+            r
+        }),
         false => setup.run(),
     };
     match result {
@@ -159,10 +164,18 @@ fn bounded_run(mut setup: Setup, sampled: bool) {
     }
 }
 
+/// The scenario with `stop.t_end` capped before the setup: the reference governor of
+/// `control.kind = "lqr"` runs whole simulations of its own to that time.
+fn capped(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    s.stop.t_end = s.stop.t_end.min(MAX_T_END);
+    s
+}
+
 /// A resolved scenario: its outputs and a bounded run.
 fn run_scenario(s: &Scenario, sampled: bool, input: &str) {
     let _ = dicycle::output::run_title(s);
-    match s.setup() {
+    match capped(s).setup() {
         Ok(setup) => bounded_run(setup, sampled),
         Err(e) => check_error(&e, input),
     }
@@ -232,7 +245,7 @@ pub fn study(bytes: &[u8]) {
                     continue;
                 }
             };
-            let setup = match s.setup() {
+            let setup = match capped(&s).setup() {
                 Ok(setup) => setup,
                 Err(e) => {
                     check_error(&e, &text);
@@ -295,7 +308,10 @@ fn multibody_run(tree: multibody::Model, sampled: bool) {
     let mut setup = s.setup().expect("the seed's multibody scenario");
     let l = tree.lumped();
     for (k, v) in [("lumped.a", l.a), ("lumped.b", l.b), ("lumped.c", l.c)] {
-        assert!(v.is_finite(), "{k} = {v} on a tree that passed check_numbers");
+        assert!(
+            v.is_finite(),
+            "{k} = {v} on a tree that passed check_numbers"
+        );
     }
     setup.planar.k = dicycle::vehicle::Constants {
         a: l.a,

@@ -138,12 +138,32 @@ pub const KEYS: &[&str] = &[
 
 /// A value for `--set`: an extreme, a number with a unit, or garbage.
 pub fn set_value(rng: &mut Rng) -> String {
-    const UNITS: &[&str] = &["", "deg", "rad", "km/h", "m/s", "N", "kN", "kg", "g", "s", "ms", "mm", "m", "x"];
-    const SANE: &[&str] = &[
-        "0.5", "5", "82", "1", "0.1", "2", "-3", "1e-6", "\"5deg\"", "\"15km/h\"", "\"lqr\"",
-        "\"multibody\"", "\"linear\"", "\"handlebar\"", "\"dop853\"", "\"dp5\"", "[1, 1, 10, 1]",
+    const UNITS: &[&str] = &[
+        "", "deg", "rad", "km/h", "m/s", "N", "kN", "kg", "g", "s", "ms", "mm", "m", "x",
     ];
-    const NUMBERS: &[&str] = &["0", "-0", "1e-300", "1e300", "5", "-5", "82", "1e7", "0.01", "1e-200", "nan", "1..2", "+", ""];
+    const SANE: &[&str] = &[
+        "0.5",
+        "5",
+        "82",
+        "1",
+        "0.1",
+        "2",
+        "-3",
+        "1e-6",
+        "\"5deg\"",
+        "\"15km/h\"",
+        "\"lqr\"",
+        "\"multibody\"",
+        "\"linear\"",
+        "\"handlebar\"",
+        "\"dop853\"",
+        "\"dp5\"",
+        "[1, 1, 10, 1]",
+    ];
+    const NUMBERS: &[&str] = &[
+        "0", "-0", "1e-300", "1e300", "5", "-5", "82", "1e7", "0.01", "1e-200", "nan", "1..2", "+",
+        "",
+    ];
     match rng.below(10) {
         0..=3 => rng.pick(SANE).to_string(),
         4 | 5 => rng.pick(EXTREMES).to_string(),
@@ -164,7 +184,9 @@ pub fn garbage(rng: &mut Rng) -> String {
         3 => "{ a = ".repeat(n.min(200)),
         4 => "\r\u{0}\u{7f}é🚲".into(),
         5 => "=".into(),
-        _ => (0..rng.below(40)).map(|_| (b' ' + rng.below(95) as u8) as char).collect(),
+        _ => (0..rng.below(40))
+            .map(|_| (b' ' + rng.below(95) as u8) as char)
+            .collect(),
     }
 }
 
@@ -221,7 +243,10 @@ fn mutate_table(t: &mut toml::Table, rng: &mut Rng, depth: usize) {
             // Duplicated under another key: a wrong type there, or an unknown key.
             let v = t[&k].clone();
             let other = rng.pick(&keys).clone();
-            t.insert(format!("{other}{}", if rng.chance(0.5) { "" } else { "_x" }), v);
+            t.insert(
+                format!("{other}{}", if rng.chance(0.5) { "" } else { "_x" }),
+                v,
+            );
         }
         _ => {
             t.insert(k, value(rng));
@@ -264,7 +289,9 @@ pub fn mutate_toml(seed: &str, rng: &mut Rng) -> Vec<u8> {
             for _ in 0..n {
                 mutate_table(&mut t, rng, 0);
             }
-            toml::to_string(&t).unwrap_or_else(|_| seed.to_string()).into_bytes()
+            toml::to_string(&t)
+                .unwrap_or_else(|_| seed.to_string())
+                .into_bytes()
         }
         Err(_) => seed.as_bytes().to_vec(),
     };
