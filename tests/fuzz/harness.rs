@@ -190,7 +190,7 @@ pub fn scenario(bytes: &[u8]) {
     let text = text(bytes);
     let dir = root().join("scenarios");
     match Scenario::resolve_text(&text, "fuzz.toml", &dir, &[]) {
-        Ok(s) => run_scenario(&s, bytes.len() % 2 == 0, &text),
+        Ok(s) => run_scenario(&s, bytes.len().is_multiple_of(2), &text),
         Err(e) => check_error(&e, &text),
     }
     check_memory();
@@ -219,7 +219,7 @@ pub fn set(bytes: &[u8]) {
     }
     let dir = root().join("scenarios");
     match Scenario::resolve_text(base.unwrap_or(""), "fuzz.toml", &dir, &sets) {
-        Ok(s) => run_scenario(&s, pick % 2 == 0, &text),
+        Ok(s) => run_scenario(&s, pick.is_multiple_of(2), &text),
         Err(e) => check_error(&e, &text),
     }
     check_memory();
@@ -293,7 +293,7 @@ pub fn components(bytes: &[u8]) {
         return assert!(!e.is_empty(), "a numbers error without a message");
     }
     let _ = dicycle::output::multibody::inspect_json("fuzz", &tree);
-    multibody_run(tree, bytes.len() % 2 == 0);
+    multibody_run(tree, bytes.len().is_multiple_of(2));
     check_memory();
 }
 
