@@ -181,7 +181,7 @@ fn fuzz_scenario_files() {
     campaign(
         "scenario",
         bundled("scenarios"),
-        cases(10_000),
+        cases(50_000),
         harness::scenario,
         toml_mutant,
     );
@@ -189,7 +189,7 @@ fn fuzz_scenario_files() {
 
 #[test]
 fn fuzz_set_overrides() {
-    campaign("set", vec![], cases(5_000), harness::set, |_, rng| {
+    campaign("set", vec![], cases(20_000), harness::set, |_, rng| {
         mutate::set_input(rng)
     });
 }
@@ -199,7 +199,7 @@ fn fuzz_study_files() {
     campaign(
         "study",
         bundled("studies"),
-        cases(5_000),
+        cases(20_000),
         harness::study,
         toml_mutant,
     );
@@ -210,7 +210,7 @@ fn fuzz_component_files() {
     campaign(
         "components",
         bundled("models"),
-        cases(10_000),
+        cases(50_000),
         harness::components,
         toml_mutant,
     );
@@ -218,7 +218,7 @@ fn fuzz_component_files() {
 
 #[test]
 fn fuzz_command_line() {
-    cli::campaign(cases(200));
+    cli::campaign(cases(300));
 }
 
 /// Found by AFL++ (target `set`): an empty `--set ""` failed with ": expected

@@ -140,7 +140,9 @@ fn bounded_run(mut setup: Setup, sampled: bool) {
     // Subnormal times round: the bound is the count the rounded dt gives.
     let dt = setup.t_end / MAX_SAMPLES;
     let most = (setup.t_end / dt).ceil() + 2.0;
-    let result = match sampled {
+    // t_end / MAX_SAMPLES underflows to 0 for a subnormal t_end (validation keeps a
+    // user's output.dt positive).
+    let result = match sampled && dt > 0.0 {
         true => setup.run_sampled(dt).map(|(r, s)| {
             assert!(
                 s.len() as f64 <= most,
