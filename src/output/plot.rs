@@ -117,11 +117,17 @@ pub fn num(v: f64, sig: i32) -> String {
         };
     }
     let digits = (sig - 1 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    fixed(v, digits)
+}
+
+/// `v` with `digits` decimals, trailing zeros dropped, "0" for anything that rounds to
+/// zero (never "-0" or "-0.0").
+fn fixed(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
     let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+        s.trim_end_matches('0').trim_end_matches('.')
     } else {
-        s
+        &s
     };
     if s.trim_start_matches('-')
         .chars()
@@ -129,7 +135,7 @@ pub fn num(v: f64, sig: i32) -> String {
     {
         "0".into()
     } else {
-        s
+        s.to_string()
     }
 }
 
@@ -138,22 +144,7 @@ pub fn num(v: f64, sig: i32) -> String {
 fn ticks(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     let step = ((hi - lo) / 20.0).abs().max(1e-12);
     let digits = (-(step.log10().floor()) as i32).clamp(0, 9) as usize;
-    move |v: &f64| {
-        let s = format!("{v:.digits$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &s
-        };
-        if s.trim_start_matches('-')
-            .chars()
-            .all(|c| c == '0' || c == '.')
-        {
-            "0".into()
-        } else {
-            s.to_string()
-        }
-    }
+    move |v: &f64| fixed(*v, digits)
 }
 
 /// The title, centred in a strip on top and broken after commas to fit the width;
