@@ -10,6 +10,7 @@ pub mod linear;
 pub mod multibody;
 pub mod nonlinear;
 pub mod plant;
+pub mod spatial;
 pub mod trig;
 
 pub use plant::{Channel, Effort, Plant, Roles, Values};

@@ -32,6 +32,7 @@ mod reference;
 mod report;
 mod robust_control;
 mod rows;
+mod spatial_model;
 mod study;
 mod sweep;
 mod trig;

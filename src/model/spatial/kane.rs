@@ -1,0 +1,263 @@
+//! Kane's equations of the spatial transporter, assembled numerically body by body
+//! (docs/model.md, "The spatial model"). With the independent speeds `u = (v, θ̇, ψ̇)`
+//! every body's centre-of-mass velocity and angular velocity are linear in u,
+//! `v_c = Σ V_k u_k`, `ω = Σ W_k u_k` (the partial velocities, in the yaw frame), and
+//!
+//! ```text
+//! Σ_j M_kj u̇_j = Σ_b [m (g − a0)·V_k − (I α0 + ω × I ω)·W_k] + F_k
+//! M_kj = Σ_b m V_k·V_j + W_k·I W_j
+//! ```
+//!
+//! where `a0`, `α0` are the accelerations at u̇ = 0. Rolling without slip enters only
+//! through the partial velocities: the contact forces do no virtual work.
+
+use super::{Forces, STATES, Spatial, THETA, THETADOT, V, YAW, YAWDOT};
+use crate::model::multibody::spatial::{M3, V3};
+use crate::ode::State;
+use nalgebra::{Matrix3, Vector3};
+
+/// One body's kinematics at a state: its place, partial velocities and the
+/// velocity-dependent parts of its accelerations, all in the yaw frame.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Moving {
+    pub mass: f64,
+    /// Central inertia in the yaw frame.
+    pub inertia: M3,
+    /// Centre of mass from O.
+    pub rho: V3,
+    /// Partial velocities of the centre of mass, for (v, θ̇, ψ̇).
+    pub v: [V3; 3],
+    /// Partial angular velocities.
+    pub w: [V3; 3],
+    pub omega: V3,
+    /// Centre-of-mass acceleration at u̇ = 0.
+    pub a0: V3,
+    /// Angular acceleration at u̇ = 0.
+    pub alpha0: V3,
+}
+
+impl Moving {
+    /// Acceleration and angular acceleration at `udot`.
+    #[inline]
+    pub fn accelerations(&self, udot: &[f64; 3]) -> (V3, V3) {
+        let mut a = self.a0;
+        let mut alpha = self.alpha0;
+        for ((v, w), u) in self.v.iter().zip(&self.w).zip(udot) {
+            a += v * *u;
+            alpha += w * *u;
+        }
+        (a, alpha)
+    }
+}
+
+/// Rotation about +ŷ by θ: takes ẑ to (sin θ, 0, cos θ).
+#[inline]
+fn pitch(theta: f64) -> M3 {
+    let (s, c) = theta.sin_cos();
+    M3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+impl Spatial {
+    /// The four bodies' kinematics at `y`: chassis, base, left wheel, right wheel.
+    pub(super) fn bodies(&self, y: &State<STATES>) -> [Moving; 4] {
+        let (x, yv, z) = (V3::x(), V3::y(), V3::z());
+        let (v, td, pd) = (y[V], y[THETADOT], y[YAWDOT]);
+        let frame = V3::new(0.0, v * pd, 0.0); // a_O at v̇ = 0: v ψ̇ ŷ
+        let r = pitch(y[THETA]);
+        let rho = r * self.chassis_com;
+        let omega = V3::new(0.0, td, pd);
+        let alpha0 = V3::new(-pd * td, 0.0, 0.0); // ω_yaw × θ̇ ŷ
+        let chassis = Moving {
+            mass: self.params.chassis.mass,
+            inertia: r * self.chassis_inertia * r.transpose(),
+            rho,
+            v: [x, yv.cross(&rho), z.cross(&rho)],
+            w: [V3::zeros(), yv, z],
+            omega,
+            a0: frame + alpha0.cross(&rho) + omega.cross(&omega.cross(&rho)),
+            alpha0,
+        };
+        let b = self.base_com;
+        let omega_b = V3::new(0.0, 0.0, pd);
+        let base = Moving {
+            mass: self.params.base.mass,
+            inertia: self.base_inertia,
+            rho: b,
+            v: [x, V3::zeros(), z.cross(&b)],
+            w: [V3::zeros(), V3::zeros(), z],
+            omega: omega_b,
+            a0: frame + omega_b.cross(&omega_b.cross(&b)),
+            alpha0: V3::zeros(),
+        };
+        let (rr, d) = (self.params.radius, self.params.half_track);
+        let spin = self.wheel_rates(y);
+        let wheel = |i: usize, side: f64| {
+            let w = &self.params.wheels[i];
+            Moving {
+                mass: w.mass,
+                inertia: M3::from_diagonal(&V3::new(w.diametral, w.spin, w.diametral)),
+                rho: yv * (side * d),
+                v: [x, V3::zeros(), x * (-side * d)],
+                w: [yv / rr, V3::zeros(), z - yv * (side * d / rr)],
+                omega: V3::new(0.0, spin[i], pd),
+                a0: frame - yv * (pd * pd * side * d),
+                alpha0: V3::new(-pd * spin[i], 0.0, 0.0),
+            }
+        };
+        [chassis, base, wheel(0, 1.0), wheel(1, -1.0)]
+    }
+
+    /// The mass matrix M(θ) and the right-hand side `Σ ... + F` of Kane's equations,
+    /// for u = (v, θ̇, ψ̇).
+    #[inline]
+    pub(super) fn kane(
+        &self,
+        y: &State<STATES>,
+        bodies: &[Moving; 4],
+        forces: &Forces,
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        let g = self.gravity(y[YAW]);
+        let mut m = Matrix3::zeros();
+        let mut f = Vector3::zeros();
+        for b in bodies {
+            let iw = [b.inertia * b.w[0], b.inertia * b.w[1], b.inertia * b.w[2]];
+            let inertial = (g - b.a0) * b.mass;
+            let moment = b.inertia * b.alpha0 + b.omega.cross(&(b.inertia * b.omega));
+            for k in 0..3 {
+                for j in k..3 {
+                    m[(k, j)] += b.mass * b.v[k].dot(&b.v[j]) + b.w[k].dot(&iw[j]);
+                }
+                f[k] += inertial.dot(&b.v[k]) - moment.dot(&b.w[k]);
+            }
+        }
+        m[(1, 0)] = m[(0, 1)];
+        m[(2, 0)] = m[(0, 2)];
+        m[(2, 1)] = m[(1, 2)];
+        let (r, d) = (self.params.radius, self.params.half_track);
+        let [tl, tr] = forces.torque;
+        f[0] += forces.thrust + (tl + tr) / r + forces.q[0];
+        f[1] += -self.sigma * (tl + tr) + forces.q[1];
+        f[2] += d / r * (tr - tl) + forces.q[2];
+        (m, f)
+    }
+
+    /// (v̇, θ̈, ψ̈) under `forces`.
+    #[inline]
+    pub fn accel(&self, y: &State<STATES>, forces: &Forces) -> [f64; 3] {
+        let bodies = self.bodies(y);
+        let (m, f) = self.kane(y, &bodies, forces);
+        solve3(&m, &f)
+    }
+
+    /// The mass matrix of Kane's equations at `y`, for u = (v, θ̇, ψ̇): symmetric and
+    /// positive definite.
+    pub fn mass_matrix(&self, y: &State<STATES>) -> [[f64; 3]; 3] {
+        let (m, _) = self.kane(y, &self.bodies(y), &Forces::default());
+        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+    }
+}
+
+/// `m⁻¹ f` for a symmetric positive definite 3×3 `m` (Cholesky, written out: no
+/// allocation, no failure path for a mass matrix).
+#[inline]
+fn solve3(m: &Matrix3<f64>, f: &Vector3<f64>) -> [f64; 3] {
+    let l00 = m[(0, 0)].sqrt();
+    let l10 = m[(1, 0)] / l00;
+    let l20 = m[(2, 0)] / l00;
+    let l11 = (m[(1, 1)] - l10 * l10).sqrt();
+    let l21 = (m[(2, 1)] - l20 * l10) / l11;
+    let l22 = (m[(2, 2)] - l20 * l20 - l21 * l21).sqrt();
+    let z0 = f[0] / l00;
+    let z1 = (f[1] - l10 * z0) / l11;
+    let z2 = (f[2] - l20 * z0 - l21 * z1) / l22;
+    let x2 = z2 / l22;
+    let x1 = (z1 - l21 * x2) / l11;
+    let x0 = (z0 - l10 * x1 - l20 * x2) / l00;
+    [x0, x1, x2]
+}
+
+/// The linearisation about resting upright on the heading ψ = 0: states
+/// (x, v, θ, θ̇, ψ, ψ̇), inputs (τ_L, τ_R).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Linearised {
+    /// The pitch at which the vehicle rests \[rad\].
+    pub trim_theta: f64,
+    /// The wheel torques that hold it there [N·m].
+    pub trim_torque: [f64; 2],
+    pub a: [[f64; 6]; 6],
+    pub b: [[f64; 2]; 6],
+}
+
+impl Spatial {
+    /// The pitch at rest, held by equal torques on a slope: the chassis's centre of mass
+    /// straight above O (flat ground, or a reaction on the base), else where the
+    /// motors' reaction balances its weight. None where no pitch balances it.
+    pub fn trim(&self) -> Option<(f64, [f64; 2])> {
+        let p = &self.params;
+        let total: f64 = p.chassis.mass + p.base.mass + p.wheels[0].mass + p.wheels[1].mass;
+        // v̇ = 0: the torques carry the downhill weight, τ_L + τ_R = r M g sin α.
+        let tau = p.radius * total * p.gravity * self.sin_slope;
+        // Pitch balance: m_p g·(ŷ × ρ(θ)) = σ τ, with g along (−sin α, ·, −cos α) at ψ = 0.
+        let (c, mp) = (self.chassis_com, p.chassis.mass);
+        // ŷ×ρ·g = g (ρ_x cos α − ρ_z sin α) with ρ = R(θ) c:
+        // ρ_x = cx cos θ + cz sin θ, ρ_z = cz cos θ − cx sin θ, so the moment is
+        // m g |c| sin(θ − α + atan2(cx, cz)).
+        let lever = mp * p.gravity * c.x.hypot(c.z);
+        let need = self.sigma * tau;
+        if lever == 0.0 {
+            return (need == 0.0).then_some((0.0, [0.5 * tau; 2]));
+        }
+        let s = need / lever;
+        if s.abs() > 1.0 {
+            return None;
+        }
+        let theta = s.asin() + p.slope - c.x.atan2(c.z);
+        Some((theta, [0.5 * tau; 2]))
+    }
+
+    /// The exact linearisation about [`Spatial::trim`] on the heading ψ = 0. At rest
+    /// every velocity term is quadratic in u, so `∂u̇/∂u = 0` and
+    /// `∂u̇/∂(θ, ψ, τ) = M⁻¹ ∂F/∂(θ, ψ, τ)`, with `∂ρ/∂θ = ŷ × ρ` and
+    /// `∂g/∂ψ = (0, g sin α, 0)` at ψ = 0.
+    pub fn linearise(&self) -> Option<Linearised> {
+        let (theta, torque) = self.trim()?;
+        let mut y = State::<STATES>::zeros();
+        y[THETA] = theta;
+        let bodies = self.bodies(&y);
+        let (m, _) = self.kane(&y, &bodies, &Forces::default());
+        let g = self.gravity(0.0);
+        let dg = V3::new(0.0, self.params.gravity * self.sin_slope, 0.0);
+        let (yv, z) = (V3::y(), V3::z());
+        // ∂F/∂θ: only the chassis's partial velocities turn with θ.
+        let ch = &bodies[0];
+        let drho = yv.cross(&ch.rho);
+        let dv = [V3::zeros(), yv.cross(&drho), z.cross(&drho)];
+        let df_theta = Vector3::from_fn(|k, _| ch.mass * g.dot(&dv[k]));
+        let df_yaw = Vector3::from_fn(|k, _| bodies.iter().map(|b| b.mass * dg.dot(&b.v[k])).sum());
+        let (r, d) = (self.params.radius, self.params.half_track);
+        let df_tau = [
+            Vector3::new(1.0 / r, -self.sigma, -d / r),
+            Vector3::new(1.0 / r, -self.sigma, d / r),
+        ];
+        let col = |f: &Vector3<f64>| solve3(&m, f);
+        let (at, ay) = (col(&df_theta), col(&df_yaw));
+        let (bl, br) = (col(&df_tau[0]), col(&df_tau[1]));
+        // States (x, v, θ, θ̇, ψ, ψ̇); u̇ = (v̇, θ̈, ψ̈) sit in rows 1, 3, 5.
+        let mut a = [[0.0; 6]; 6];
+        let mut b = [[0.0; 2]; 6];
+        a[0][1] = 1.0;
+        a[2][3] = 1.0;
+        a[4][5] = 1.0;
+        for (row, k) in [(1, 0), (3, 1), (5, 2)] {
+            a[row][2] = at[k];
+            a[row][4] = ay[k];
+            b[row] = [bl[k], br[k]];
+        }
+        Some(Linearised {
+            trim_theta: theta,
+            trim_torque: torque,
+            a,
+            b,
+        })
+    }
+}
