@@ -29,6 +29,8 @@ pub enum ModelKind {
     Nonlinear,
     /// The SimulationX model of seed Sec. 3.5, built from a component file.
     Multibody,
+    /// The real transporter in 3D: it turns, a torque per wheel, from the same file.
+    Spatial,
 }
 
 impl ModelKind {
@@ -37,7 +39,13 @@ impl ModelKind {
             ModelKind::Linear => "linear",
             ModelKind::Nonlinear => "nonlinear",
             ModelKind::Multibody => "multibody",
+            ModelKind::Spatial => "spatial",
         }
+    }
+
+    /// Built from a component file (the multibody tree), not from `vehicle.*`.
+    pub fn uses_tree(self) -> bool {
+        matches!(self, ModelKind::Multibody | ModelKind::Spatial)
     }
 }
 

@@ -326,6 +326,7 @@ mod tests {
             y: crate::model::Values::of(&crate::ode::State::<4>::zeros()),
             force: 0.0,
             drive: None,
+            wheels: None,
         };
         let few: Vec<Sample> = (0..MAX_FRAMES).map(sample).collect();
         assert!(matches!(frames(&few), std::borrow::Cow::Borrowed(_)));

@@ -31,7 +31,16 @@ pub fn write_simulation(
     if let Some(dir) = dir {
         let same = frames.len() == samples.len();
         let rows = poses.as_deref().filter(|_| same);
-        let tree = setup.multibody.as_deref().map(|t| (t, rows));
+        // A spatial run's poses turn off the tree's plane: made here, every sample.
+        let turned = setup
+            .spatial
+            .is_some()
+            .then(|| setup.poses(samples))
+            .flatten();
+        let tree = match &turned {
+            Some(r) => setup.multibody.as_deref().map(|t| (t, Some(&r[..]))),
+            None => setup.planar_tree().map(|t| (t, rows)),
+        };
         let json = run_json(scenario, run);
         written = write_run_dir(dir, scenario, run, samples, &json, tree, plot)
             .map_err(Error::failure)?;

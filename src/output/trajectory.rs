@@ -1,12 +1,13 @@
 //! `trajectory.csv`: the sampled run, one row per sample, each column with its unit.
 
 use crate::model::Channel;
-use crate::sim::channels::DRIVE_COLUMNS;
+use crate::sim::channels::{DRIVE_COLUMNS, WHEEL_COLUMNS};
 use crate::sim::{Run, Sample};
 
 /// The header of `trajectory.csv`: time, each state channel with its unit, the
-/// drive's command, and with a hub drive its torque, current and power.
-pub fn trajectory_header(channels: &[Channel], hub: Option<&str>) -> String {
+/// drive's command, with a hub drive its torque, current and power, and on the spatial
+/// model each wheel's torque, speed, load and needed friction.
+pub fn trajectory_header(channels: &[Channel], hub: Option<&str>, wheels: bool) -> String {
     let mut h = String::from("t [s]");
     for c in channels {
         h.push_str(&format!(",{} [{}]", c.name, c.unit));
@@ -18,6 +19,11 @@ pub fn trajectory_header(channels: &[Channel], hub: Option<&str>) -> String {
             for c in DRIVE_COLUMNS {
                 h.push_str(&format!(",{} [{}]", c.name, c.unit));
             }
+        }
+    }
+    if wheels {
+        for c in WHEEL_COLUMNS {
+            h.push_str(&format!(",{} [{}]", c.name, c.unit));
         }
     }
     h
@@ -37,7 +43,8 @@ pub fn write_trajectory(
     samples: &[Sample],
 ) -> std::io::Result<()> {
     let hub = run.drive.map(|d| d.command_unit);
-    writeln!(w, "{}", trajectory_header(run.channels, hub))?;
+    let wheels = samples.first().is_some_and(|s| s.wheels.is_some());
+    writeln!(w, "{}", trajectory_header(run.channels, hub, wheels))?;
     for p in samples {
         write!(w, "{}", p.t)?;
         for v in p.y.iter() {
@@ -47,6 +54,11 @@ pub fn write_trajectory(
         if let Some(d) = p.drive {
             for c in DRIVE_COLUMNS {
                 write!(w, ",{}", (c.value)(&d))?;
+            }
+        }
+        if let Some(ws) = p.wheels {
+            for c in WHEEL_COLUMNS {
+                write!(w, ",{}", (c.value)(&ws))?;
             }
         }
         writeln!(w)?;

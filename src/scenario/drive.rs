@@ -132,8 +132,14 @@ impl Scenario {
                 kind.name()
             ),
         };
-        if i.torque.is_some() && kind != DriveKind::Torque {
-            return Err(wrong("input.torque", "torque"));
+        for (key, on) in [
+            ("input.torque", i.torque.is_some()),
+            ("input.torque_left", i.torque_left.is_some()),
+            ("input.torque_right", i.torque_right.is_some()),
+        ] {
+            if on && kind != DriveKind::Torque {
+                return Err(wrong(key, "torque"));
+            }
         }
         if i.voltage.is_some() && kind != DriveKind::Motor {
             return Err(wrong("input.voltage", "motor"));
@@ -152,7 +158,12 @@ impl Scenario {
                 ),
             });
         }
-        for (key, signal) in [("input.torque", &i.torque), ("input.voltage", &i.voltage)] {
+        for (key, signal) in [
+            ("input.torque", &i.torque),
+            ("input.voltage", &i.voltage),
+            ("input.torque_left", &i.torque_left),
+            ("input.torque_right", &i.torque_right),
+        ] {
             if let Some(f) = signal {
                 f.validate().map_err(|e| {
                     ScenarioError::range(&format!("{key}.{}", e.field), e.value, e.allowed)

@@ -9,9 +9,9 @@
 //! and docs/scenarios.md's key table is generated from it.
 
 use crate::control::lqr;
+use crate::model::Planar;
 use crate::model::linear::StateSpace;
 use crate::model::multibody::{self, ComponentFile};
-use crate::model::{ModelKind, Planar};
 
 pub use crate::error::Error as ScenarioError;
 pub use crate::text::{
@@ -32,8 +32,8 @@ pub use valid::ValidScenario;
 
 pub use drive::{DriveCfg, DriveKind};
 pub use schema::{
-    ControlCfg, ControlKind, Initial, InputCfg, Method, OutputCfg, Scenario, SolverCfg, StopCfg,
-    StopRule,
+    ControlCfg, ControlKind, GroundCfg, Initial, InputCfg, Method, OutputCfg, Scenario, SolverCfg,
+    StopCfg, StopRule,
 };
 
 impl Scenario {
@@ -104,7 +104,7 @@ impl Scenario {
     /// multibody model, whose parts come from its component file.
     pub fn to_json(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(self).expect("a scenario is plain data");
-        if self.model == ModelKind::Multibody
+        if self.model.uses_tree()
             && let Some(o) = v.as_object_mut()
         {
             o.remove("vehicle");
@@ -115,7 +115,7 @@ impl Scenario {
     /// The scenario as a TOML file that reproduces it (`--out DIR/scenario.toml`).
     pub fn to_toml(&self) -> Result<String, String> {
         let mut t = toml::Table::try_from(self).map_err(|e| e.to_string())?;
-        if self.model == ModelKind::Multibody {
+        if self.model.uses_tree() {
             t.remove("vehicle");
         }
         // The file lands elsewhere: a relative path would be read against its folder.

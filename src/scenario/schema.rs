@@ -83,6 +83,9 @@ pub struct Scenario {
     /// The actuation stage: the seed's thrust, a wheel torque or DC hub motors.
     #[serde(skip_serializing_if = "DriveCfg::is_default")]
     pub drive: DriveCfg,
+    /// The plane the spatial model rolls on.
+    #[serde(skip_serializing_if = "GroundCfg::is_default")]
+    pub ground: GroundCfg,
     /// The parsed component file, shared by this scenario's clones (a study's variants).
     #[serde(skip)]
     pub(crate) loaded: super::valid::Loaded,
@@ -158,6 +161,18 @@ pub struct InputCfg {
         deserialize_with = "super::drive::voltage_input"
     )]
     pub voltage: Option<Force>,
+    /// The left wheel's torque (N·m) on `model = "spatial"`, added to half of `torque`.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::drive::torque_input"
+    )]
+    pub torque_left: Option<Force>,
+    /// The right wheel's torque (N·m), likewise.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::drive::torque_input"
+    )]
+    pub torque_right: Option<Force>,
 }
 
 impl Default for InputCfg {
@@ -168,6 +183,8 @@ impl Default for InputCfg {
             push: None,
             torque: None,
             voltage: None,
+            torque_left: None,
+            torque_right: None,
         }
     }
 }
@@ -183,6 +200,53 @@ pub struct Initial {
     pub theta: f64,
     #[serde(deserialize_with = "units::angular_speed")]
     pub thetadot: f64,
+    /// The heading from the ground's X axis (uphill), on `model = "spatial"` (rad).
+    #[serde(deserialize_with = "units::angle", skip_serializing_if = "is_zero")]
+    pub yaw: f64,
+    #[serde(
+        deserialize_with = "units::angular_speed",
+        skip_serializing_if = "is_zero"
+    )]
+    pub yawdot: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[ground]`: the plane under the spatial model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundCfg {
+    /// α, uphill positive along the initial heading (rad).
+    #[serde(deserialize_with = "units::angle")]
+    pub slope: f64,
+    /// μ: the friction coefficient between tyre and ground.
+    #[serde(deserialize_with = "units::plain")]
+    pub friction: f64,
+}
+
+impl Default for GroundCfg {
+    fn default() -> Self {
+        GroundCfg {
+            slope: 0.0,
+            friction: 0.9,
+        }
+    }
+}
+
+impl GroundCfg {
+    pub fn is_default(&self) -> bool {
+        *self == GroundCfg::default()
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -196,6 +260,12 @@ pub struct StopCfg {
         skip_serializing_if = "Option::is_none"
     )]
     pub x_max: Option<f64>,
+    /// Spatial model: end the run when a wheel's normal force reaches zero.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub wheel_lift: bool,
+    /// Spatial model: end the run when a wheel needs more friction than `ground.friction`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub slip: bool,
 }
 
 impl Default for StopCfg {
@@ -204,6 +274,8 @@ impl Default for StopCfg {
             rule: StopRule::Theta,
             t_end: 30.0,
             x_max: None,
+            wheel_lift: true,
+            slip: true,
         }
     }
 }

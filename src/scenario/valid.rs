@@ -6,8 +6,10 @@
 //! ```
 
 use super::{Scenario, ScenarioError};
-use crate::model::Planar;
+use crate::drive::Stator;
 use crate::model::multibody::{self, ComponentFile};
+use crate::model::spatial::{Ground, Params, Spatial};
+use crate::model::{ModelKind, Planar};
 use std::sync::{Arc, OnceLock};
 
 /// The component file a scenario names, parsed on first use and shared by the scenario's
@@ -61,6 +63,8 @@ pub struct ValidScenario {
     tree: Option<Arc<multibody::Model>>,
     /// The vehicle's cart–pendulum, or the tree's lumped equivalent.
     planar: Planar,
+    /// The tree grouped for `model = "spatial"`.
+    spatial: Option<Spatial>,
 }
 
 impl PartialEq for ValidScenario {
@@ -85,10 +89,34 @@ impl Scenario {
             Some((_, p)) => *p,
             None => Planar::new(&self.vehicle, self.input.beta),
         };
+        let spatial = match &tree {
+            Some((t, _)) if self.model == ModelKind::Spatial => Some(self.spatial_plant(t)?),
+            _ => None,
+        };
         Ok(ValidScenario {
             scenario: self,
             tree: tree.map(|(model, _)| Arc::new(model)),
             planar,
+            spatial,
+        })
+    }
+
+    /// The tree grouped into chassis, level base and wheels, on this scenario's ground.
+    fn spatial_plant(&self, tree: &multibody::Model) -> Result<Spatial, ScenarioError> {
+        let ground = Ground {
+            slope: self.ground.slope,
+            stator_on_chassis: self.drive.stator == Stator::Chassis,
+        };
+        let params = Params::from_tree(tree, ground).and_then(|p| p.check().map(|_| p));
+        params.map(Spatial::new).map_err(|e| {
+            let name = self.components.as_deref();
+            ScenarioError::Field {
+                key: "components".into(),
+                msg: format!(
+                    "{}: {e}",
+                    name.unwrap_or(multibody::file::SEED_TRANSPORTER_NAME)
+                ),
+            }
         })
     }
 }
@@ -102,7 +130,12 @@ impl ValidScenario {
         self.scenario
     }
 
-    /// The multibody tree, for `model = "multibody"`.
+    /// The spatial plant, for `model = "spatial"`.
+    pub fn spatial(&self) -> Option<&Spatial> {
+        self.spatial.as_ref()
+    }
+
+    /// The multibody tree, for `model = "multibody"` and `"spatial"`.
     pub fn tree(&self) -> Option<&Arc<multibody::Model>> {
         self.tree.as_ref()
     }

@@ -19,10 +19,13 @@ impl Scenario {
                 format!("{prefix}.{k}")
             }
         };
-        if self.model == ModelKind::Multibody && has_vehicle {
+        if self.model.uses_tree() && has_vehicle {
             return Err(ScenarioError::Field {
                 key: key("vehicle"),
-                msg: "vehicle.* keys describe the analytic models; with model = multibody the parts come from the component file (change them with parts.<body>.<field>, for example parts.wheel1.mass)".into(),
+                msg: format!(
+                    "vehicle.* keys describe the analytic models; with model = {} the parts come from the component file (change them with parts.<body>.<field>, for example parts.wheel1.mass)",
+                    self.model.name()
+                ),
             });
         }
         Ok(())
@@ -38,9 +41,9 @@ impl Scenario {
         self.check_ranges()?;
         self.check_inputs()?;
         // Built once here: it checks the component file and gives the handlebar angle.
-        let tree = match self.model {
-            ModelKind::Multibody => Some(self.multibody_tree()?),
-            _ => None,
+        let tree = match self.model.uses_tree() {
+            true => Some(self.multibody_tree()?),
+            false => None,
         };
         self.check_start(tree.as_ref().map(|t| &t.0))?;
         self.check_control()?;
@@ -130,18 +133,22 @@ impl Scenario {
 
     /// Keys that belong to one model only.
     fn check_model_fit(&self) -> Result<(), ScenarioError> {
-        if self.model == ModelKind::Multibody {
+        self.check_spatial_fit()?;
+        if self.model.uses_tree() {
             if self.input.push.is_some() {
                 return Err(ScenarioError::Field {
                     key: "input.push".into(),
-                    msg: "a push is not supported on model = multibody yet (use nonlinear)".into(),
+                    msg: format!(
+                        "a push is not supported on model = {} yet (use nonlinear)",
+                        self.model.name()
+                    ),
                 });
             }
         } else if let Some(body) = self.parts.keys().next() {
             return Err(ScenarioError::Field {
                 key: format!("parts.{body}"),
                 msg: format!(
-                    "parts.* change the component file of model = multibody; this scenario has model = {}",
+                    "parts.* change the component file of model = multibody or spatial; this scenario has model = {}",
                     self.model.name()
                 ),
             });
@@ -149,10 +156,60 @@ impl Scenario {
             return Err(ScenarioError::Field {
                 key: "components".into(),
                 msg: format!(
-                    "a component file is for model = multibody; this scenario has model = {}",
+                    "a component file is for model = multibody or spatial; this scenario has model = {}",
                     self.model.name()
                 ),
             });
+        }
+        Ok(())
+    }
+
+    /// The keys of the spatial model on the others, and what the spatial model does
+    /// not have yet.
+    fn check_spatial_fit(&self) -> Result<(), ScenarioError> {
+        let field = |key: &str, msg: String| {
+            Err(ScenarioError::Field {
+                key: key.into(),
+                msg,
+            })
+        };
+        if self.model != ModelKind::Spatial {
+            let (i, s) = (&self.input, &self.stop);
+            let used = [
+                ("input.torque_left", i.torque_left.is_some()),
+                ("input.torque_right", i.torque_right.is_some()),
+                ("initial.yaw", self.initial.yaw != 0.0),
+                ("initial.yawdot", self.initial.yawdot != 0.0),
+                ("ground.slope", self.ground.slope != 0.0),
+                (
+                    "ground.friction",
+                    self.ground.friction != super::GroundCfg::default().friction,
+                ),
+                ("stop.wheel_lift", !s.wheel_lift),
+                ("stop.slip", !s.slip),
+            ];
+            if let Some((key, _)) = used.iter().find(|(_, on)| *on) {
+                return field(
+                    key,
+                    format!(
+                        "only with model = \"spatial\" (the {} model moves in the plane of the seed, on flat ground)",
+                        self.model.name()
+                    ),
+                );
+            }
+            return Ok(());
+        }
+        if self.control.kind != super::ControlKind::None {
+            return field(
+                "control.kind",
+                "the controller of model = \"spatial\" is not built yet: use control.kind = \"none\" with wheel torques, or a planar model".into(),
+            );
+        }
+        if self.drive.kind == super::DriveKind::Motor {
+            return field(
+                "drive.kind",
+                "DC motors on model = \"spatial\" are not built yet: use drive.kind = \"torque\" (input.torque_left, input.torque_right) or \"force\"".into(),
+            );
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 //! columns and the outputs a study can constrain or optimise are all derived from
 //! [`CHANNELS`]: a new output is one entry here.
 
-use super::{DriveSample, Run};
+use super::{DriveSample, Run, WheelSample};
 use crate::units::Dim;
 
 /// How a channel's value is read from a run.
@@ -246,4 +246,41 @@ pub const DRIVE_COLUMNS: &[DriveColumn] = &[
         value: |d| d.power,
         motor_only: false,
     },
+];
+
+/// A column of `trajectory.csv` that the spatial model adds: one wheel at one sample.
+#[derive(Debug, Clone, Copy)]
+pub struct WheelColumn {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub value: fn(&WheelSample) -> f64,
+}
+
+const fn wheel(
+    name: &'static str,
+    unit: &'static str,
+    doc: &'static str,
+    value: fn(&WheelSample) -> f64,
+) -> WheelColumn {
+    WheelColumn {
+        name,
+        unit,
+        doc,
+        value,
+    }
+}
+
+// One line per column, as a table reads.
+/// The spatial model's wheel columns, in CSV order, after the command.
+#[rustfmt::skip]
+pub const WHEEL_COLUMNS: &[WheelColumn] = &[
+    wheel("torque_left", "N*m", "hub torque on the left wheel", |w| w.torque[0]),
+    wheel("torque_right", "N*m", "hub torque on the right wheel", |w| w.torque[1]),
+    wheel("wheel_speed_left", "rad/s", "left wheel's rate about the axle, forward rolling > 0", |w| w.speed[0]),
+    wheel("wheel_speed_right", "rad/s", "right wheel's rate about the axle", |w| w.speed[1]),
+    wheel("normal_left", "N", "the ground's normal force on the left wheel", |w| w.normal[0]),
+    wheel("normal_right", "N", "the ground's normal force on the right wheel", |w| w.normal[1]),
+    wheel("friction_left", "1", "friction coefficient the left wheel needs, |F| / N (side force split by load)", |w| w.friction[0]),
+    wheel("friction_right", "1", "friction coefficient the right wheel needs", |w| w.friction[1]),
 ];

@@ -2,6 +2,7 @@
 //! outputs report exactly (ẍ = 0, θ̇ = 0, the motor force's limit and dF/dt = 0). Each
 //! reads the plant's state through its [`Roles`].
 
+use super::ride::SpatialRun;
 use super::{Setup, StopRule};
 use crate::control::closed_loop::Controller;
 use crate::drive::{Drive, MotorDrive};
@@ -27,6 +28,10 @@ pub(crate) enum Ev {
     /// The hub motors' current reaches its limit (a margin crossing 0).
     CurrentLimit,
     XMax,
+    /// Spatial model: the smaller normal force reaches 0.
+    WheelLift,
+    /// Spatial model: a wheel's friction margin μN − |F| reaches 0.
+    Slip,
 }
 
 pub(crate) struct RunEvents<'a, const N: usize> {
@@ -42,6 +47,8 @@ pub(crate) struct RunEvents<'a, const N: usize> {
     motor: Option<(MotorDrive, &'a Force)>,
     /// The multibody tree under the `handlebar` rule: the handlebar body's own angle.
     handlebar: Option<&'a multibody::Model>,
+    /// The spatial run and its thrust, for the contact events.
+    spatial: Option<(&'a SpatialRun, &'a Force)>,
 }
 
 impl<'a, const N: usize> RunEvents<'a, N> {
@@ -81,6 +88,15 @@ impl<'a, const N: usize> RunEvents<'a, N> {
         if setup.x_max.is_some() {
             add(Ev::XMax, spec(Direction::Rising, true));
         }
+        if let Some(s) = &setup.spatial {
+            if s.wheel_lift {
+                add(Ev::WheelLift, spec(Direction::Falling, true));
+            }
+            // An infinite μ never slips (and ∞·N has no sign change to find at N = 0).
+            if s.slip && s.friction.is_finite() {
+                add(Ev::Slip, spec(Direction::Falling, true));
+            }
+        }
         RunEvents {
             specs,
             kinds,
@@ -97,6 +113,7 @@ impl<'a, const N: usize> RunEvents<'a, N> {
                 StopRule::Handlebar => setup.multibody.as_deref(),
                 StopRule::Theta => None,
             },
+            spatial: setup.spatial.as_ref().map(|s| (s, &setup.force)),
         }
     }
 }
@@ -173,8 +190,9 @@ impl<const N: usize> Events<N> for RunEvents<'_, N> {
                 })
             }
             Ev::XMax => Some(LinearForm::component(self.roles.x, -self.x_max)),
-            // Not linear in the state (the battery's bus voltage): sampled.
-            Ev::CurrentLimit => None,
+            // Not linear in the state (the battery's bus voltage, the contact forces):
+            // sampled.
+            Ev::CurrentLimit | Ev::WheelLift | Ev::Slip => None,
         }
     }
 }
@@ -202,6 +220,17 @@ impl<const N: usize> RunEvents<'_, N> {
             }
             Ev::XMax => y[self.roles.x] - self.x_max,
             Ev::CurrentLimit => self.current_margin(t, y),
+            Ev::WheelLift | Ev::Slip => {
+                let (run, thrust) = self
+                    .spatial
+                    .expect("contact events come with a spatial run");
+                let (y, d) = (y.as_slice(), dydt.as_slice());
+                if self.kinds[i] == Ev::WheelLift {
+                    run.lift_margin(thrust, t, y, d)
+                } else {
+                    run.slip_margin(thrust, t, y, d)
+                }
+            }
             // Fixed indices 0-2 never reach here.
             Ev::FallForward | Ev::FallBackward | Ev::Peak => 0.0,
         }

@@ -15,6 +15,7 @@ pub mod govern;
 mod observe;
 mod plan;
 mod powered;
+pub mod ride;
 mod solve;
 
 pub use crate::scenario::{Method, StopRule};
@@ -58,6 +59,8 @@ pub struct Setup {
     /// A plant from outside the built-in models (`model` then only names the scenario's
     /// kind): see [`Setup::with_plant`].
     pub plant: Option<PlantRef>,
+    /// The spatial model's plant and wheel torques (`model = "spatial"`).
+    pub spatial: Option<ride::SpatialRun>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -67,6 +70,10 @@ pub enum EndReason {
     FellBackward,
     XMax,
     TEnd,
+    /// Spatial model: a wheel's normal force reached zero.
+    WheelLift,
+    /// Spatial model: a wheel needed more friction than the ground has.
+    Slip,
 }
 
 impl EndReason {
@@ -76,6 +83,8 @@ impl EndReason {
             EndReason::FellBackward => "fell_backward",
             EndReason::XMax => "x_max",
             EndReason::TEnd => "t_end",
+            EndReason::WheelLift => "wheel_lift",
+            EndReason::Slip => "slip",
         }
     }
 }
@@ -146,6 +155,21 @@ pub struct Sample {
     pub force: f64,
     /// What a hub drive does at this sample.
     pub drive: Option<DriveSample>,
+    /// Each wheel of the spatial model.
+    pub wheels: Option<WheelSample>,
+}
+
+/// The spatial model's wheels at one sample, left then right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelSample {
+    /// Hub torque [N·m].
+    pub torque: [f64; 2],
+    /// Rate about the axle, relative to the yaw frame \[rad/s\].
+    pub speed: [f64; 2],
+    /// Normal force of the ground \[N\].
+    pub normal: [f64; 2],
+    /// Friction coefficient the rolling constraint needs, |F| / N.
+    pub friction: [f64; 2],
 }
 
 /// A hub drive at one sample (docs/model.md, "Drives").

@@ -99,6 +99,7 @@ pub(crate) struct Sampler<'a> {
     pub force: &'a Force,
     pub control: Option<&'a Controller>,
     pub drive: Drive,
+    pub setup: &'a Setup,
 }
 
 impl Sampler<'_> {
@@ -122,6 +123,7 @@ impl Sampler<'_> {
                     y: Values::of(&ys),
                     force: u,
                     drive: drive_sample(&self.drive, u, &planar),
+                    wheels: self.setup.wheels_at(t, ys.as_slice()),
                 });
             }
             self.next += 1;

@@ -3,9 +3,11 @@
 //! runs a solve.
 
 use super::Setup;
+use super::ride::SpatialRun;
 use crate::control::closed_loop::{Controller, Lean, Reference};
 use crate::control::lqr::{self, M4, V4};
-use crate::drive::{Drive, Stator, linear as drive_linear};
+use crate::drive::{Drive, Stator, Thrust, linear as drive_linear};
+use crate::model::spatial::{self, Spatial};
 use crate::model::{ModelKind, Values};
 use crate::ode::{Options, State};
 use crate::scenario::{ControlKind, Scenario, ScenarioError, ValidScenario};
@@ -55,7 +57,11 @@ impl ValidScenario {
             control: None,
             multibody: tree,
             plant: None,
+            spatial: None,
         };
+        if let Some(plant) = self.spatial() {
+            self.plan_spatial(&mut setup, *plant)?;
+        }
         if self.control.kind == ControlKind::Lqr {
             setup.control = Some(self.controller(&setup)?);
             let governed = super::govern::govern(&setup);
@@ -133,6 +139,68 @@ impl ValidScenario {
             };
         }
         Ok(ctrl)
+    }
+}
+
+impl ValidScenario {
+    /// The spatial run: the thrust stays `input.force`, the torques go to the wheels,
+    /// and the state gains the ground position and the yaw. A start at which a checked
+    /// wheel already lifts or slips is refused: the run would end before it began.
+    fn plan_spatial(&self, setup: &mut Setup, plant: Spatial) -> Result<(), ScenarioError> {
+        let (i, input) = (&self.initial, &self.input);
+        let run = SpatialRun {
+            plant,
+            shared: input.torque.clone().unwrap_or_default(),
+            own: [
+                input.torque_left.clone().unwrap_or_default(),
+                input.torque_right.clone().unwrap_or_default(),
+            ],
+            friction: self.ground.friction,
+            wheel_lift: self.stop.wheel_lift,
+            slip: self.stop.slip,
+        };
+        let mut y = State::<{ spatial::STATES }>::zeros();
+        let (s, c) = i.yaw.sin_cos();
+        y[spatial::X] = i.x;
+        y[spatial::V] = i.xdot;
+        y[spatial::THETA] = i.theta;
+        y[spatial::THETADOT] = i.thetadot;
+        // As if it had rolled straight from the origin along its heading.
+        y[spatial::PX] = i.x * c;
+        y[spatial::PY] = i.x * s;
+        y[spatial::YAW] = i.yaw;
+        y[spatial::YAWDOT] = i.yawdot;
+        setup.force = input.force.clone();
+        setup.drive = Drive::Force(Thrust);
+        setup.corners.extend(run.corners());
+        setup.corners.extend(input.force.corners());
+        setup.y0 = Values::of(&y);
+        let forces = run.forces(&setup.force, 0.0);
+        let contact = plant.contact_at(&y, &forces);
+        for k in 0..2 {
+            let side = ["left", "right"][k];
+            if run.wheel_lift && contact.normal[k] <= 0.0 {
+                return Err(ScenarioError::Field {
+                    key: "initial".into(),
+                    msg: format!(
+                        "the {side} wheel is off the ground at t = 0 (normal force {:.6} N): start closer to upright or slower in the turn, or set stop.wheel_lift = false",
+                        contact.normal[k]
+                    ),
+                });
+            }
+            let need = contact.friction_needed(k);
+            if run.slip && need > run.friction && contact.normal[k] > 0.0 {
+                return Err(ScenarioError::Field {
+                    key: "ground.friction".into(),
+                    msg: format!(
+                        "{}: the {side} wheel needs {need:.6} at t = 0 (|F| / N), so it slips at once; raise ground.friction, lower the torques or the slope, or set stop.slip = false",
+                        run.friction
+                    ),
+                });
+            }
+        }
+        setup.spatial = Some(run);
+        Ok(())
     }
 }
 

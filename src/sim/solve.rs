@@ -5,11 +5,13 @@
 use super::events::{Ev, RunEvents};
 use super::observe::{ControlStats, DriveWatch, RunObserver, Sampler, SpeedPeak};
 use super::powered::{command, drive_sample};
+use super::ride::Wheeled;
 use super::{ClosedLoop, Driven, End, EndReason, MaxSpeed, Method, Run, Sample, Setup, Start};
 use crate::drive::Drive;
 use crate::model::linear::Linear;
 use crate::model::multibody::{self, Reduced};
 use crate::model::nonlinear::Nonlinear;
+use crate::model::spatial;
 use crate::model::{Channel, ModelKind, Plant, Roles, Values};
 use crate::ode::{self, SolveError, State, Stop, System};
 use std::fmt;
@@ -106,7 +108,17 @@ impl Setup {
     /// Every body's world pose (position, unit quaternion w, x, y, z) at each sample;
     /// None unless the model is multibody.
     pub fn poses(&self, samples: &[Sample]) -> Option<Vec<multibody::PoseRow>> {
-        let tree = self.multibody.as_deref()?;
+        if self.spatial.is_some() {
+            let tree = self.multibody.as_deref()?;
+            let yaw0 = self.y0[spatial::YAW];
+            let rows = samples.iter().map(|s| {
+                let mut out = Vec::with_capacity(tree.bodies.len());
+                spatial::poses(tree, &s.y, yaw0, &mut out);
+                (s.t, out)
+            });
+            return Some(rows.collect());
+        }
+        let tree = self.planar_tree()?;
         let reduced = Reduced::new(tree);
         Some(
             samples
@@ -121,9 +133,23 @@ impl Setup {
         )
     }
 
+    /// The tree of a planar multibody run (a spatial run's bodies turn off its plane;
+    /// their poses are [`Setup::poses`]).
+    pub fn planar_tree(&self) -> Option<&multibody::Model> {
+        self.multibody.as_deref().filter(|_| self.spatial.is_none())
+    }
+
     fn solve(&self, samples: Option<(f64, &mut Vec<Sample>)>) -> Result<Run, SolveError> {
         if let Some(p) = &self.plant {
             return p.0.solve(self, samples);
+        }
+        if let Some(s) = &self.spatial {
+            let y0 = self
+                .y0
+                .state::<{ spatial::STATES }>()
+                .expect("a spatial setup starts from a spatial state");
+            let sys = Wheeled::new(s, &self.force);
+            return self.solve_system(sys, y0, spatial::ROLES, spatial::CHANNELS, samples);
         }
         match self.model {
             ModelKind::Linear => self.solve_built(Linear::new(&self.planar), samples),
@@ -135,6 +161,7 @@ impl Setup {
                     .expect("a multibody setup carries its tree (ValidScenario::setup)");
                 self.solve_built(Reduced::new(tree), samples)
             }
+            ModelKind::Spatial => unreachable!("a spatial setup carries its plant"),
         }
     }
 
@@ -191,6 +218,7 @@ impl Setup {
                 y: Values::of(y),
                 force: u,
                 drive: drive_sample(&self.drive, u, &roles.planar(y)),
+                wheels: self.wheels_at(t, y.as_slice()),
             }
         };
         if let Some((_, out)) = samples.as_mut() {
@@ -214,6 +242,7 @@ impl Setup {
                 force: &self.force,
                 control,
                 drive: self.drive,
+                setup: self,
             }),
             drive: DriveWatch::new(self),
         };
@@ -223,6 +252,8 @@ impl Setup {
             Stop::Event(i) => match events.kinds[i] {
                 Ev::FallForward => EndReason::FellForward,
                 Ev::FallBackward => EndReason::FellBackward,
+                Ev::WheelLift => EndReason::WheelLift,
+                Ev::Slip => EndReason::Slip,
                 _ => EndReason::XMax,
             },
         };

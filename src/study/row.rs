@@ -180,9 +180,16 @@ fn reason_named(name: &str) -> Option<EndReason> {
         EndReason::FellBackward,
         EndReason::XMax,
         EndReason::TEnd,
+        EndReason::WheelLift,
+        EndReason::Slip,
     ];
     let _complete = |r: EndReason| match r {
-        EndReason::FellForward | EndReason::FellBackward | EndReason::XMax | EndReason::TEnd => {}
+        EndReason::FellForward
+        | EndReason::FellBackward
+        | EndReason::XMax
+        | EndReason::TEnd
+        | EndReason::WheelLift
+        | EndReason::Slip => {}
     };
     all.into_iter().find(|r| r.name() == name)
 }
@@ -192,6 +199,7 @@ fn model_named(name: &str) -> Option<ModelKind> {
         ModelKind::Linear,
         ModelKind::Nonlinear,
         ModelKind::Multibody,
+        ModelKind::Spatial,
     ]
     .into_iter()
     .find(|m| m.name() == name)

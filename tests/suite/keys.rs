@@ -53,6 +53,7 @@ fn context(name: &str) -> &'static str {
         "input.force.slope" | "input.force.initial" => {
             "[input.force]\nkind = \"ramp\"\nslope = 1\n"
         }
+        n if n.starts_with("ground.") || n.starts_with("initial.yaw") => "model = \"spatial\"\n",
         n if n.starts_with("input.push.") => {
             "[input]\npush = { force = 1, t0 = 1, duration = 1 }\n"
         }
@@ -129,6 +130,9 @@ fn every_key_is_in_the_schema() {
         "drive.stator" => "\"base\"",
         "input.torque" => "\"10N*m\"",
         "input.voltage" => "{ kind = \"ramp\", slope = 2, initial = 0 }",
+        "input.torque_left" => "3",
+        "input.torque_right" => "{ kind = \"pulse\", value = 2, t0 = 1, duration = 0.5 }",
+        "stop.wheel_lift" | "stop.slip" => "false",
         other => panic!("{other}: give an example value"),
     };
     for k in KEYS.iter().filter(|k| matches!(k.access, Access::Serde)) {

@@ -33,6 +33,7 @@ mod report;
 mod robust_control;
 mod rows;
 mod spatial_model;
+mod spatial_run;
 mod study;
 mod sweep;
 mod trig;

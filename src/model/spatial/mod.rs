@@ -19,7 +19,7 @@ mod reduce;
 
 pub use contact::Contact;
 pub use kane::Linearised;
-pub use reduce::Ground;
+pub use reduce::{Ground, poses};
 
 use super::multibody::spatial::{M3, V3};
 use super::plant::{Channel, Effort, Plant, Roles};

@@ -157,3 +157,38 @@ impl Params {
         Ok(())
     }
 }
+
+/// Every body's pose on the ground plane at the spatial state `y` (the tree's frames
+/// turned by the yaw and carried to (px, py)); `yaw0` is the yaw at which the wheel
+/// angles started from the file's.
+pub fn poses(tree: &Model, y: &[f64], yaw0: f64, out: &mut Vec<crate::model::multibody::Pose>) {
+    use super::{PX, PY, THETA, X, YAW};
+    let n = tree.nq();
+    let mut data = Data::new(tree);
+    algorithms::forward_kinematics(tree, &mut data, &vec![0.0; n]);
+    let turned = y[YAW] - yaw0;
+    let mut q = vec![0.0; n];
+    for (l, link) in tree.links.iter().enumerate() {
+        q[l] = if l == tree.lean {
+            y[THETA]
+        } else if l == tree.translation {
+            0.0
+        } else {
+            // r φ = x ∓ d ψ, with the side from where the wheel sits.
+            let d = data.o_m_i[l].pos.y;
+            link.coupling.ratio * (y[X] - d * turned)
+        };
+    }
+    algorithms::poses(tree, &mut data, &q, out);
+    let rot = nalgebra::UnitQuaternion::from_axis_angle(&V3::z_axis(), y[YAW]);
+    let shift = V3::new(y[PX], y[PY], 0.0);
+    for (pos, quat) in out.iter_mut() {
+        *pos = rot * *pos + shift;
+        let body = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            quat[0], quat[1], quat[2], quat[3],
+        ));
+        let w = rot * body;
+        let s = if w.w < 0.0 { -1.0 } else { 1.0 };
+        *quat = [s * w.w, s * w.i, s * w.j, s * w.k];
+    }
+}

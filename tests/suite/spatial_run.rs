@@ -1,0 +1,207 @@
+//! `model = "spatial"` as a user runs it: scenarios, the planar reduction, the contact
+//! stops, the outputs and the refusals.
+
+use crate::common::{dicycle, rel_err};
+use dicycle::scenario::{Scenario, ValidScenario};
+use dicycle::sim::{EndReason, Run};
+
+fn scenario(sets: &[(&str, &str)]) -> Result<ValidScenario, dicycle::error::Error> {
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scenario::resolve(None, &sets)
+}
+
+fn run(sets: &[(&str, &str)]) -> Run {
+    scenario(sets).unwrap().setup().unwrap().run().unwrap()
+}
+
+#[test]
+fn equal_torques_give_the_planar_torque_driven_multibody_run_with_its_fall_time() {
+    for stator in ["chassis", "base"] {
+        let common = [
+            ("drive.kind", "torque"),
+            ("drive.stator", stator),
+            ("input.torque", "24"),
+            ("initial.theta", "0.05"),
+            ("solver.rtol", "1e-12"),
+            ("solver.atol", "1e-14"),
+            ("stop.rule", "handlebar"),
+        ];
+        let planar = run(&[&common[..], &[("model", "multibody")]].concat());
+        let spatial = run(&[&common[..], &[("model", "spatial")]].concat());
+        assert_eq!(spatial.end.reason, planar.end.reason);
+        assert!(matches!(
+            planar.end.reason,
+            EndReason::FellForward | EndReason::FellBackward
+        ));
+        for (what, a, b) in [
+            ("t", spatial.end.t, planar.end.t),
+            ("x", spatial.end.x, planar.end.x),
+            ("xdot", spatial.end.xdot, planar.end.xdot),
+            ("theta", spatial.end.theta, planar.end.theta),
+            ("thetadot", spatial.end.thetadot, planar.end.thetadot),
+            ("max_speed", spatial.max_speed.v, planar.max_speed.v),
+        ] {
+            assert!(
+                rel_err(a, b) <= 1e-9,
+                "{stator}: {what} {a} vs planar {b} ({:e})",
+                rel_err(a, b)
+            );
+        }
+        assert_eq!(spatial.end.state[6], 0.0, "no yaw");
+    }
+}
+
+/// Spinning up the yaw at speed with opposed torques: the centrifugal moment unloads
+/// the inner (left) wheel. The last entry is the grip.
+const TURN_HARD: [(&str, &str); 8] = [
+    ("model", "spatial"),
+    ("drive.kind", "torque"),
+    ("input.torque_left", "-10"),
+    ("input.torque_right", "10"),
+    ("initial.xdot", "2"),
+    ("initial.theta", "-0.05"),
+    ("stop.t_end", "3"),
+    ("ground.friction", "inf"),
+];
+
+#[test]
+fn a_hard_turn_lifts_the_inner_wheel_and_a_steep_slope_slips() {
+    let lift = run(&TURN_HARD);
+    assert_eq!(lift.end.reason, EndReason::WheelLift, "{:?}", lift.end);
+    // Driving ever harder up a slippery slope: the wheels spin.
+    let slip = run(&[
+        ("model", "spatial"),
+        ("drive.kind", "torque"),
+        ("input.torque", "{kind = \"ramp\", slope = 150}"),
+        ("ground.slope", "5deg"),
+        ("ground.friction", "0.3"),
+        ("initial.theta", "0.1"),
+        ("stop.t_end", "3"),
+    ]);
+    assert_eq!(slip.end.reason, EndReason::Slip, "{:?}", slip.end);
+    // With the check off the same run goes on until the chassis falls.
+    let on = run(&[&TURN_HARD[..], &[("stop.wheel_lift", "false")]].concat());
+    assert!(on.end.t > lift.end.t);
+    // On default ground (μ = 0.9) the inner wheel slips before it lifts.
+    let grip = run(&TURN_HARD[..7]);
+    assert_eq!(grip.end.reason, EndReason::Slip, "{:?}", grip.end);
+    assert!(grip.end.t < lift.end.t);
+}
+
+#[test]
+fn the_located_lift_is_where_the_normal_force_is_zero() {
+    let s = scenario(&TURN_HARD).unwrap();
+    let setup = s.setup().unwrap();
+    let (run, samples) = setup.run_sampled(0.01).unwrap();
+    assert_eq!(run.end.reason, EndReason::WheelLift);
+    let last = samples.last().unwrap();
+    assert_eq!(last.t, run.end.t);
+    let w = last.wheels.expect("wheel data on the spatial model");
+    let least = w.normal[0].min(w.normal[1]);
+    assert!(least.abs() < 1e-6, "N at the lift: {least} N");
+    let first = samples[0].wheels.unwrap();
+    assert!(first.normal[0].min(first.normal[1]) > 10.0);
+}
+
+#[test]
+fn unequal_torques_turn_toward_the_weaker_wheel() {
+    let r = run(&[
+        ("model", "spatial"),
+        ("drive.kind", "torque"),
+        ("input.torque_left", "2"),
+        ("input.torque_right", "6"),
+        ("initial.theta", "0.03"),
+        ("stop.t_end", "0.8"),
+        ("stop.wheel_lift", "false"),
+        ("stop.slip", "false"),
+    ]);
+    // More torque on the right wheel pushes the right side ahead: a left turn, ψ > 0.
+    assert!(r.end.state[6] > 0.0 && r.end.state[7] > 0.0, "{:?}", r.end);
+}
+
+#[test]
+fn bad_spatial_input_exits_2_naming_the_key() {
+    for (sets, key) in [
+        (vec!["model=spatial", "ground.slope=90deg"], "ground.slope"),
+        (
+            vec!["model=spatial", "ground.friction=0"],
+            "ground.friction",
+        ),
+        (vec!["model=spatial", "parts.wheel1.radius=0"], "wheel1"),
+        (
+            vec!["model=spatial", "input.torque_left=3"],
+            "input.torque_left",
+        ),
+        (vec!["model=nonlinear", "initial.yaw=0.1"], "initial.yaw"),
+        (vec!["model=multibody", "ground.slope=0.1"], "ground.slope"),
+        (
+            vec!["model=spatial", "input.torque_middle=1"],
+            "torque_middle",
+        ),
+        (vec!["model=spatial", "ground.grip=1"], "grip"),
+        (vec!["model=spatial", "control.kind=lqr"], "control.kind"),
+        (vec!["model=spatial", "vehicle.user_mass=70"], "vehicle"),
+    ] {
+        let mut args = vec!["simulate"];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        let (code, _, err) = dicycle(&args);
+        assert_eq!(code, 2, "{sets:?}: {err}");
+        assert!(err.contains(key), "{sets:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn trajectory_csv_has_the_ground_position_yaw_and_each_wheel() {
+    let dir = crate::common::fresh_dir("spatial-csv");
+    let out = dir.to_str().unwrap();
+    let (code, _, err) = dicycle(&[
+        "simulate",
+        "--set",
+        "model=spatial",
+        "--set",
+        "drive.kind=torque",
+        "--set",
+        "input.torque_left=4",
+        "--set",
+        "initial.theta=0.02",
+        "--set",
+        "stop.t_end=0.5",
+        "--out",
+        out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "px [m]",
+        "py [m]",
+        "yaw [rad]",
+        "yawdot [rad/s]",
+        "torque_left [N*m]",
+        "torque_right [N*m]",
+        "wheel_speed_left [rad/s]",
+        "normal_left [N]",
+        "normal_right [N]",
+        "friction_left [1]",
+    ] {
+        assert!(header.contains(col), "{col} in {header}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for k in ["yaw", "yawdot", "px", "py"] {
+        assert!(summary["end"][k].is_f64(), "end.{k}");
+        assert!(
+            summary["units"][format!("end.{k}")].is_string(),
+            "unit of end.{k}"
+        );
+    }
+    // The poses turn with the vehicle: the bodies move off the x axis.
+    let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    assert!(poses.lines().count() > 10);
+}
