@@ -28,6 +28,7 @@ mod optimize;
 mod out_dir;
 mod plant;
 mod plot;
+mod recommended;
 mod reference;
 mod report;
 mod robust_control;

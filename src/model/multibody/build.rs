@@ -153,15 +153,26 @@ impl Model {
             .collect();
         let hb_link =
             link_of[handlebar_body].expect("checked: the handlebar hangs on the lean joint");
-        let beta_symmetric = beta_symmetric(
-            file,
-            &order,
-            &parents,
-            &link_of,
-            &links,
-            lean,
-            handlebar_body,
-        );
+        // β turns the handlebar about its joint origin, θ about the lean axis: they add
+        // only when that origin is on the axis.
+        let beta_centre = match parents[handlebar_body] {
+            Some(p) if link_of[handlebar_body] == link_of[p] => {
+                in_link[p].then(&resolved[handlebar_body].joint_place).pos
+            }
+            _ => V3::zeros(),
+        };
+        let on_axis = beta_centre.cross(&links[lean].axis).norm()
+            <= GEOMETRY_TOL * beta_centre.norm().max(1.0);
+        let beta_symmetric = on_axis
+            && beta_symmetric(
+                file,
+                &order,
+                &parents,
+                &link_of,
+                &links,
+                lean,
+                handlebar_body,
+            );
         let mut model = Model {
             name: file.name.clone(),
             gravity: g,

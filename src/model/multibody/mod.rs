@@ -128,8 +128,9 @@ pub struct Model {
     /// When every rotation on the handlebar's chain is about ±y, its angle is exactly
     /// `offset + c·(x, θ)`: angles about one axis add. Set by [`Model::prepare`].
     pub handlebar_planar: Option<(f64, [f64; 2])>,
-    /// Every mass the lean joint carries hangs on the handlebar, so θ and β enter
-    /// only as θ + β (what the optimiser's θ0 + β fusion needs).
+    /// Every mass the lean joint carries hangs on the handlebar, and β turns it about
+    /// a point on the lean axis, so θ and β enter only as θ + β (what the optimiser's
+    /// θ0 + β fusion needs).
     pub beta_symmetric: bool,
     /// Sᵀ M S and Sᵀ τ as dot products with fixed weights (row-major `nq × nq` for
     /// M₀₀, M₀₁, M₁₁; `nq` for τ₀, τ₁): no indexed accumulation on the hot path.
