@@ -25,7 +25,9 @@ pub use control::{
     Design, PUSH_DEFAULTS, RobustnessRequest, control_scenario, design, push_limits, robustness,
     size_motor,
 };
-pub use simulate::{Inspect, Inspected, Simulate, Simulated, inspect, linearize, simulate};
+pub use simulate::{
+    Inspect, Inspected, Simulate, Simulated, inspect, linearize, linearize_spatial, simulate,
+};
 pub use study::{
     Optimize, Optimized, Sweep, Swept, bundled_scenario, bundled_study, load_study, optimize, sweep,
 };

@@ -1,6 +1,7 @@
 //! Simulate one scenario; linearize it; inspect a component model.
 
 use super::Error;
+use crate::model::spatial::{Linearised, Params};
 use crate::model::{Planar, multibody};
 use crate::scenario::{Scenario, ValidScenario, split_assignment};
 use crate::sim::{Run, Sample, Setup};
@@ -94,13 +95,35 @@ pub fn linearize(scenario: &ValidScenario) -> Result<Planar, Error> {
     Ok(scenario.planar())
 }
 
+/// The spatial model of a scenario with `model = "spatial"`, linearised about resting
+/// upright on the heading ψ = 0: the reduced parameters and the forward–pitch and yaw
+/// blocks with inputs (τ_L, τ_R). Err where no pitch holds it at rest (a slope steeper
+/// than the motors' reaction can balance).
+pub fn linearize_spatial(scenario: &ValidScenario) -> Result<(Params, Linearised), Error> {
+    let plant = scenario.spatial().ok_or_else(|| {
+        Error::input(format!(
+            "model: the spatial linearisation needs model = \"spatial\" (this scenario has {})",
+            scenario.model.name()
+        ))
+    })?;
+    let lin = plant.linearise().ok_or_else(|| {
+        Error::input(format!(
+            "ground.slope = {} rad: no pitch holds the vehicle at rest there (the motors' reaction cannot balance the chassis)",
+            scenario.ground.slope
+        ))
+    })?;
+    Ok((plant.params, lin))
+}
+
 /// A request to inspect a component model: the file (the built-in seed transporter if
-/// none), the lean β the tree is built with, and `parts.*` overrides.
+/// none), the lean β the tree is built with, and `parts.*` overrides; with `spatial`,
+/// the parameters of the spatial model (chassis, level base, wheels, track).
 #[derive(Debug, Clone, Default)]
 pub struct Inspect {
     pub file: Option<String>,
     pub beta: Option<String>,
     pub parts: Vec<(String, String)>,
+    pub spatial: bool,
 }
 
 impl Inspect {
@@ -121,12 +144,15 @@ impl Inspect {
 pub struct Inspected {
     pub source: String,
     pub tree: std::sync::Arc<multibody::Model>,
+    /// The spatial model's parameters, when asked for.
+    pub spatial: Option<Params>,
 }
 
 /// Builds the component model of `req`: every body, the merged links, the lumped planar
 /// equivalent.
 pub fn inspect(req: &Inspect) -> Result<Inspected, Error> {
-    let mut all = vec![("model".to_string(), "multibody".to_string())];
+    let model = if req.spatial { "spatial" } else { "multibody" };
+    let mut all = vec![("model".to_string(), model.to_string())];
     if let Some(f) = &req.file {
         all.push(("components".into(), f.clone()));
     }
@@ -146,5 +172,6 @@ pub fn inspect(req: &Inspect) -> Result<Inspected, Error> {
     Ok(Inspected {
         source: source.into(),
         tree,
+        spatial: scenario.spatial().map(|p| p.params),
     })
 }

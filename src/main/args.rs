@@ -125,10 +125,10 @@ pub enum ControlCmd {
 pub struct SimulateArgs {
     #[command(flatten)]
     pub common: ScenarioArgs,
-    /// linear | nonlinear | multibody [default: nonlinear].
+    /// linear | nonlinear | multibody | spatial [default: nonlinear].
     #[arg(long)]
     pub model: Option<String>,
-    /// Component file for --model multibody [default: models/seed-transporter.toml, built in].
+    /// Component file for --model multibody or spatial [default: models/seed-transporter.toml, built in].
     #[arg(long, value_name = "FILE.toml")]
     pub components: Option<String>,
     /// Step force at t = 0, newtons (or with a unit: 0.3kN).
@@ -220,15 +220,32 @@ pub struct InspectArgs {
     /// Override a part, e.g. --set parts.wheel1.mass=20 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// multibody: every body, the merged links and the planar lumped equivalent;
+    /// spatial: the parameters of the 3D model (chassis, level base, wheels, track).
+    #[arg(long, value_enum, default_value = "multibody")]
+    pub model: InspectModel,
     /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InspectModel {
+    Multibody,
+    Spatial,
 }
 
 #[derive(clap::Args)]
 pub struct LinearizeArgs {
     #[command(flatten)]
     pub common: ScenarioArgs,
+    /// linear | nonlinear | multibody: the planar model; spatial: its forward-pitch and
+    /// yaw blocks with the wheel torques as inputs [default: nonlinear].
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Component file for --model multibody or spatial [default: models/seed-transporter.toml, built in].
+    #[arg(long, value_name = "FILE.toml")]
+    pub components: Option<String>,
     /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,

@@ -218,11 +218,18 @@ fn inspect(a: InspectArgs) -> Result<String, Error> {
         file: a.file,
         beta: a.beta,
         parts: vec![],
+        spatial: a.model == InspectModel::Spatial,
     };
     for s in &a.sets {
         req.assign(s)?;
     }
     let m = app::inspect(&req)?;
+    if let Some(p) = &m.spatial {
+        return Ok(match a.format {
+            Format::Json => pretty(&output::spatial::inspect_json(&m.source, p)),
+            Format::Table | Format::Csv => output::spatial::inspect_table(&m.source, p),
+        });
+    }
     Ok(match a.format {
         Format::Json => pretty(&output::multibody::inspect_json(&m.source, &m.tree)),
         Format::Table | Format::Csv => output::multibody::inspect_table(&m.source, &m.tree),
@@ -260,7 +267,15 @@ fn report(out: &Path) -> Result<String, Error> {
 }
 
 fn linearize(a: LinearizeArgs) -> Result<String, Error> {
-    let scenario = a.common.spec(&[])?.resolve()?;
+    let flags = [("model", a.model), ("components", a.components)];
+    let scenario = a.common.spec(&flags)?.resolve()?;
+    if scenario.model == dicycle::model::ModelKind::Spatial {
+        let (p, l) = app::linearize_spatial(&scenario)?;
+        return Ok(match a.format {
+            Format::Json => pretty(&output::spatial::linearize_json(&p, &l)),
+            Format::Table | Format::Csv => output::spatial::linearize_table(&p, &l),
+        });
+    }
     let p = app::linearize(&scenario)?;
     Ok(match a.format {
         Format::Json => pretty(&output::linearize_json(&scenario, &p)),

@@ -16,6 +16,7 @@ pub mod multibody;
 pub mod owned;
 pub mod plot;
 pub mod simulation;
+pub mod spatial;
 
 pub use crate::units::fmt_num;
 pub use trajectory::{trajectory_csv, trajectory_header, write_trajectory};
@@ -170,6 +171,10 @@ pub fn run_table(scenario: &Scenario, run: &Run) -> String {
         e.theta.to_degrees()
     );
     let _ = writeln!(s, "  thetadot     {:.9} rad/s", e.thetadot);
+    // The plant's further channels (the spatial model's ground position and yaw).
+    for (c, v) in run.channels.iter().zip(e.state.iter()).skip(4) {
+        let _ = writeln!(s, "  {:<12} {v:.9} {}", c.name, c.unit);
+    }
     let _ = writeln!(
         s,
         "  max speed    {:.9} m/s ({:.4} km/h) at t = {:.9} s",

@@ -19,8 +19,14 @@ fn run(sets: &[(&str, &str)]) -> Run {
 
 #[test]
 fn equal_torques_give_the_planar_torque_driven_multibody_run_with_its_fall_time() {
-    for stator in ["chassis", "base"] {
+    let files = [
+        ("chassis", "models/seed-transporter.toml"),
+        ("base", "models/seed-transporter.toml"),
+        ("chassis", "models/recommended-transporter.toml"),
+    ];
+    for (stator, file) in files {
         let common = [
+            ("components", file),
             ("drive.kind", "torque"),
             ("drive.stator", stator),
             ("input.torque", "24"),
@@ -46,7 +52,7 @@ fn equal_torques_give_the_planar_torque_driven_multibody_run_with_its_fall_time(
         ] {
             assert!(
                 rel_err(a, b) <= 1e-9,
-                "{stator}: {what} {a} vs planar {b} ({:e})",
+                "{file}, {stator}: {what} {a} vs planar {b} ({:e})",
                 rel_err(a, b)
             );
         }
@@ -204,4 +210,60 @@ fn trajectory_csv_has_the_ground_position_yaw_and_each_wheel() {
     // The poses turn with the vehicle: the bodies move off the x axis.
     let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
     assert!(poses.lines().count() > 10);
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = dicycle(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn inspect_prints_the_reduced_parameters_of_the_spatial_model() {
+    let v = json(&["inspect", "--model", "spatial", "--format", "json"]);
+    let p = &v["params"];
+    // The seed's parts (Table 2): the user and handlebar pitch, the 5 kg base stays level.
+    assert_eq!(p["chassis"]["mass"].as_f64(), Some(62.5));
+    assert_eq!(p["base"]["mass"].as_f64(), Some(5.0));
+    assert_eq!(p["wheels"][0]["mass"].as_f64(), Some(15.0));
+    assert_eq!(p["radius"].as_f64(), Some(0.127));
+    assert!((p["half_track"].as_f64().unwrap() - 0.3635).abs() < 1e-15);
+    assert_eq!(v["total_mass"].as_f64(), Some(97.5));
+    // β = 5° leans the chassis's centre of mass ahead of the axle.
+    let c = &p["chassis"]["com"];
+    let angle = c[0].as_f64().unwrap().atan2(c[2].as_f64().unwrap());
+    assert!((angle - 5f64.to_radians()).abs() < 1e-12, "{angle}");
+    assert!(v["units"]["*.inertia"].is_string());
+    let (code, table, _) = dicycle(&["inspect", "--model", "spatial"]);
+    assert_eq!(code, 0);
+    assert!(
+        table.contains("level base") && table.contains("track 0.727 m"),
+        "{table}"
+    );
+}
+
+#[test]
+fn linearize_gives_the_pitch_and_yaw_blocks_with_wheel_torque_inputs() {
+    let v = json(&["linearize", "--model", "spatial", "--format", "json"]);
+    assert_eq!(v["inputs"][0], "torque_left");
+    // The forward-pitch block's unstable pole is the planar tree's (same vehicle).
+    let planar = json(&["linearize", "--model", "multibody", "--format", "json"]);
+    let top = |ev: &serde_json::Value| {
+        ev.as_array()
+            .unwrap()
+            .iter()
+            .map(|z| z["re"].as_f64().unwrap())
+            .fold(f64::MIN, f64::max)
+    };
+    let (s, p) = (top(&v["pitch"]["eigenvalues"]), top(&planar["eigenvalues"]));
+    assert!(s > 3.0 && rel_err(s, p) < 1e-12, "{s} vs {p}");
+    // Equal torques do not turn; opposite ones do, and the same in each wheel's column.
+    let b = &v["yaw"]["B"][1];
+    let (l, r) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+    assert!(r > 0.0 && (l + r).abs() < 1e-15, "{l} {r}");
+    let trim = v["trim"]["theta"].as_f64().unwrap();
+    assert!(
+        (trim + 5f64.to_radians()).abs() < 1e-15,
+        "the centre of mass over the axle: {trim}"
+    );
 }
