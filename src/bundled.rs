@@ -26,6 +26,11 @@ pub const SCENARIOS: &[Bundled] = bundled![
     "scenarios/heavy-rider.toml",
     "scenarios/push.toml",
     "scenarios/motor-ride.toml",
+    "scenarios/turn-circle.toml",
+    "scenarios/figure-eight.toml",
+    "scenarios/spin-in-place.toml",
+    "scenarios/slope-climb.toml",
+    "scenarios/slalom.toml",
 ];
 
 pub const STUDIES: &[Bundled] = bundled![

@@ -238,3 +238,52 @@ impl Force {
         }
     }
 }
+
+/// A signal with its running integral `∫₀ᵗ F dt'`, exact and allocation-free after
+/// [`Integrated::new`]: the integral at each corner is kept, and each affine piece's
+/// integral is added from there (what a commanded speed integrates to as a reference
+/// position, or a commanded yaw rate as a reference heading). For t ≥ 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Integrated {
+    pub signal: Force,
+    /// 0 and the corners after it, ascending.
+    knots: Vec<f64>,
+    /// The integral at each knot.
+    cumulative: Vec<f64>,
+}
+
+impl Integrated {
+    pub fn new(signal: Force) -> Self {
+        let mut knots: Vec<f64> = signal.corners().into_iter().filter(|c| *c > 0.0).collect();
+        knots.push(0.0);
+        knots.sort_by(f64::total_cmp);
+        knots.dedup();
+        let mut cumulative = vec![0.0; knots.len()];
+        for k in 1..knots.len() {
+            cumulative[k] = cumulative[k - 1] + piece_integral(&signal, knots[k - 1], knots[k]);
+        }
+        Integrated {
+            signal,
+            knots,
+            cumulative,
+        }
+    }
+
+    /// `∫₀ᵗ F dt'`.
+    #[inline]
+    pub fn integral(&self, t: f64) -> f64 {
+        let i = self.knots.partition_point(|k| *k <= t).max(1) - 1;
+        self.cumulative[i] + piece_integral(&self.signal, self.knots[i], t)
+    }
+}
+
+/// The integral of `signal` over `[a, b]`, one affine piece (no corner inside).
+#[inline]
+fn piece_integral(signal: &Force, a: f64, b: f64) -> f64 {
+    if b <= a {
+        return 0.0;
+    }
+    let p = signal.piece(0.5 * (a + b));
+    let (ua, ub) = (a - p.t_ref, b - p.t_ref);
+    p.value * (b - a) + 0.5 * p.slope * (ub * ub - ua * ua)
+}

@@ -73,6 +73,30 @@ fn a_solve_does_not_allocate() {
     });
     s.stop.t_end = 10.0;
     setups.push(s.setup().unwrap());
+    // The spatial model: the turning LQR ride with its contact events, and open-loop
+    // torques on a slope.
+    let spatial = |sets: &[(&str, &str)]| {
+        let sets: Vec<(String, String)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        Scenario::resolve(
+            Some(std::path::Path::new("scenarios/figure-eight.toml")),
+            &sets,
+        )
+        .unwrap()
+        .setup()
+        .unwrap()
+    };
+    setups.push(spatial(&[]));
+    setups.push(spatial(&[
+        ("control.kind", "none"),
+        ("rider", "{}"),
+        ("input.torque_left", "{kind = \"ramp\", slope = 3}"),
+        ("input.torque_right", "2"),
+        ("ground.slope", "2deg"),
+        ("initial.theta", "0.05"),
+    ]));
     let mut evals = 0;
     let before = ALLOCS.load(Ordering::SeqCst);
     for setup in &setups {

@@ -91,6 +91,10 @@ pub(super) fn torque_input<'de, D: Deserializer<'de>>(d: D) -> Result<Option<For
     signal(d, Dim::Torque)
 }
 
+pub(super) fn angle_input<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Force>, D::Error> {
+    signal(d, Dim::Angle)
+}
+
 pub(super) fn voltage_input<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Force>, D::Error> {
     signal(d, Dim::Voltage)
 }

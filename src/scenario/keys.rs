@@ -22,6 +22,7 @@ pub enum Group {
     Control,
     Drive,
     Ground,
+    Rider,
 }
 
 /// An interval of allowed values; NaN is never inside.
@@ -330,6 +331,14 @@ pub const KEYS: &[Key] = &[
         "how fast the reference speed ramps", |s| s.control.rate_limit),
     num!("control.force_limit", Control, Force, range(0.0, false, INF, false, "positive and finite, in N"),
         "the actuator limit on |F|", |s| s.control.force_limit),
+    named("control.q_yaw", Group::Control, "`[1, 1]`", "`[q_psi > 0, q_psidot >= 0]`, finite; `model = \"spatial\"` only",
+        "diagonal of Q for the yaw error [ψ − ψ_ref, ψ̇ − ψ̇_ref] of the spatial controller"),
+    named("rider.lean", Group::Rider, "none", "an angle in rad (a step at t = 0), such as 0.1 or \"5deg\", or a table as for `input.force` (values in rad); `model = \"spatial\"` with `control.kind = \"lqr\"`",
+        "the handlebar pushed forward: the target speed is `rider.lean_gain` times it (not β, the rider's tilt)"),
+    named("rider.steer", Group::Rider, "none", "as `rider.lean`",
+        "the handlebar turned left: the target yaw rate is `rider.steer_gain` times it"),
+    num!("rider.lean_gain", Rider, Plain, FINITE, "target speed per radian of lean, in m/s per rad", |s| s.rider.lean_gain),
+    num!("rider.steer_gain", Rider, Plain, FINITE, "target yaw rate per radian of steer, in 1/s", |s| s.rider.steer_gain),
     named("control.design_vehicle", Group::Control, "none (the simulated vehicle)",
         "a `vehicle` table; missing keys take the defaults",
         "the vehicle the gains are designed for, when it is not the one simulated"),
@@ -442,54 +451,4 @@ fn push(s: &mut Scenario) -> Result<&mut crate::model::Push, String> {
     })
 }
 
-/// The key table of docs/scenarios.md, as markdown (`dicycle keys --markdown`).
-pub fn markdown_table() -> String {
-    let cell = |t: &str| t.replace('|', "\\|");
-    let mut s =
-        String::from("| key | default | unit | allowed | meaning |\n|---|---|---|---|---|\n");
-    for k in KEYS {
-        s += &format!(
-            "| `{}` | {} | {} | {} | {} |\n",
-            k.name,
-            cell(&k.default_text()),
-            k.unit_text(),
-            cell(k.allowed.text),
-            cell(k.doc)
-        );
-    }
-    s
-}
-
-/// The keys for a terminal (`dicycle keys`): name, unit and default, then what is allowed.
-pub fn text_table() -> String {
-    let w = KEYS.iter().map(|k| k.name.len()).max().unwrap_or(0);
-    let mut s = String::new();
-    for k in KEYS {
-        let unit = k.dim.map_or("", Dim::si_unit);
-        let default = plain(&k.default_text());
-        s += &format!("{:w$}  {unit:8}  default {default}\n", k.name);
-        s += &format!(
-            "{:w$}  {}; allowed: {}\n",
-            "",
-            plain(k.doc),
-            plain(k.allowed.text)
-        );
-    }
-    s
-}
-
-/// Markdown to terminal text: no backticks, links as their text.
-fn plain(md: &str) -> String {
-    let mut out = String::with_capacity(md.len());
-    let mut rest = md;
-    while let Some(i) = rest.find("](")
-        && let Some(k) = rest[..i].rfind('[')
-        && let Some(j) = rest[i..].find(')')
-    {
-        out += &rest[..k];
-        out += &rest[k + 1..i];
-        rest = &rest[i + j + 1..];
-    }
-    out += rest;
-    out.replace('`', "")
-}
+pub use super::key_docs::{markdown_table, text_table};

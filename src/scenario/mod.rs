@@ -22,6 +22,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 pub mod drive;
+mod key_docs;
 pub mod keys;
 mod schema;
 pub mod valid;
@@ -32,8 +33,8 @@ pub use valid::ValidScenario;
 
 pub use drive::{DriveCfg, DriveKind};
 pub use schema::{
-    ControlCfg, ControlKind, GroundCfg, Initial, InputCfg, Method, OutputCfg, Scenario, SolverCfg,
-    StopCfg, StopRule,
+    ControlCfg, ControlKind, GroundCfg, Initial, InputCfg, Method, OutputCfg, RiderCfg, Scenario,
+    SolverCfg, StopCfg, StopRule,
 };
 
 impl Scenario {

@@ -86,6 +86,9 @@ pub struct Scenario {
     /// The plane the spatial model rolls on.
     #[serde(skip_serializing_if = "GroundCfg::is_default")]
     pub ground: GroundCfg,
+    /// The rider's commands to the spatial model's controller.
+    #[serde(skip_serializing_if = "RiderCfg::is_default")]
+    pub rider: RiderCfg,
     /// The parsed component file, shared by this scenario's clones (a study's variants).
     #[serde(skip)]
     pub(crate) loaded: super::valid::Loaded,
@@ -121,6 +124,15 @@ pub struct ControlCfg {
     /// defaults.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub design_vehicle: Option<Vehicle>,
+    /// Spatial model: the diagonal of Q for the yaw error [ψ − ψ_ref, ψ̇ − ψ̇_ref].
+    #[serde(skip_serializing_if = "is_default_q_yaw")]
+    pub q_yaw: [f64; 2],
+}
+
+const DEFAULT_Q_YAW: [f64; 2] = [1.0, 1.0];
+
+fn is_default_q_yaw(q: &[f64; 2]) -> bool {
+    *q == DEFAULT_Q_YAW
 }
 
 impl Default for ControlCfg {
@@ -133,6 +145,7 @@ impl Default for ControlCfg {
             rate_limit: 0.5,
             force_limit: 400.0,
             design_vehicle: None,
+            q_yaw: DEFAULT_Q_YAW,
         }
     }
 }
@@ -220,6 +233,50 @@ fn is_true(v: &bool) -> bool {
 
 fn yes() -> bool {
     true
+}
+
+/// `[rider]`: what the rider of the spatial model does, as a real transporter reads it:
+/// the handlebar pushed forward sets the target speed, turned sets the target yaw rate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RiderCfg {
+    /// The handlebar pushed forward (rad), any input form: the target speed is
+    /// `lean_gain` times it. Not β, which stays the rider's tilt on the platform.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::drive::angle_input"
+    )]
+    pub lean: Option<Force>,
+    /// The handlebar turned left (rad), any input form: the target yaw rate is
+    /// `steer_gain` times it.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::drive::angle_input"
+    )]
+    pub steer: Option<Force>,
+    /// Target speed per radian of lean (m/s per rad).
+    #[serde(deserialize_with = "units::plain")]
+    pub lean_gain: f64,
+    /// Target yaw rate per radian of steer (1/s).
+    #[serde(deserialize_with = "units::plain")]
+    pub steer_gain: f64,
+}
+
+impl Default for RiderCfg {
+    fn default() -> Self {
+        RiderCfg {
+            lean: None,
+            steer: None,
+            lean_gain: 30.0,
+            steer_gain: 2.0,
+        }
+    }
+}
+
+impl RiderCfg {
+    pub fn is_default(&self) -> bool {
+        *self == RiderCfg::default()
+    }
 }
 
 /// `[ground]`: the plane under the spatial model.

@@ -71,6 +71,16 @@ impl Scenario {
         self.vehicle.validate().map_err(|e| {
             ScenarioError::range(&format!("vehicle.{}", e.field), e.value, e.allowed)
         })?;
+        for (key, signal) in [
+            ("rider.lean", &self.rider.lean),
+            ("rider.steer", &self.rider.steer),
+        ] {
+            if let Some(f) = signal {
+                f.validate().map_err(|e| {
+                    ScenarioError::range(&format!("{key}.{}", e.field), e.value, e.allowed)
+                })?;
+            }
+        }
         self.input.force.validate().map_err(|e| {
             ScenarioError::range(&format!("input.force.{}", e.field), e.value, e.allowed)
         })
@@ -120,6 +130,14 @@ impl Scenario {
                     e.allowed,
                 )
             })?;
+        }
+        let [qa, qb] = c.q_yaw;
+        if !(qa.is_finite() && qa > 0.0 && qb.is_finite() && qb >= 0.0) {
+            return Err(ScenarioError::range(
+                "control.q_yaw",
+                if qa.is_finite() && qa > 0.0 { qb } else { qa },
+                "[q_psi > 0, q_psidot >= 0], both finite (the heading must be weighted, or nothing holds it)",
+            ));
         }
         if let Some(q) = c.q.iter().find(|q| !(q.is_finite() && **q >= 0.0)) {
             return Err(ScenarioError::range(
@@ -187,6 +205,11 @@ impl Scenario {
                 ),
                 ("stop.wheel_lift", !s.wheel_lift),
                 ("stop.slip", !s.slip),
+                ("rider", !self.rider.is_default()),
+                (
+                    "control.q_yaw",
+                    self.control.q_yaw != super::ControlCfg::default().q_yaw,
+                ),
             ];
             if let Some((key, _)) = used.iter().find(|(_, on)| *on) {
                 return field(
@@ -199,10 +222,31 @@ impl Scenario {
             }
             return Ok(());
         }
-        if self.control.kind != super::ControlKind::None {
+        let c = &self.control;
+        let lqr = c.kind == super::ControlKind::Lqr;
+        if !lqr && !self.rider.is_default() {
             return field(
-                "control.kind",
-                "the controller of model = \"spatial\" is not built yet: use control.kind = \"none\" with wheel torques, or a planar model".into(),
+                "rider",
+                "the rider's commands steer the controller: set control.kind = \"lqr\"".into(),
+            );
+        }
+        if lqr && self.drive.kind != super::DriveKind::Torque {
+            return field(
+                "drive.kind",
+                "the spatial controller commands each wheel's torque: set drive.kind = \"torque\""
+                    .into(),
+            );
+        }
+        if lqr && c.target_speed != 0.0 {
+            return field(
+                "control.target_speed",
+                "on model = \"spatial\" the rider sets the speed: rider.lean (rad) times rider.lean_gain".into(),
+            );
+        }
+        if c.design_vehicle.is_some() {
+            return field(
+                "control.design_vehicle",
+                "a vehicle.* table describes the planar models; the spatial controller is designed on the component file's vehicle".into(),
             );
         }
         if self.drive.kind == super::DriveKind::Motor {

@@ -6,6 +6,7 @@ use super::Setup;
 use super::ride::SpatialRun;
 use crate::control::closed_loop::{Controller, Lean, Reference};
 use crate::control::lqr::{self, M4, V4};
+use crate::control::ride::{RideController, Weights};
 use crate::drive::{Drive, Stator, Thrust, linear as drive_linear};
 use crate::model::spatial::{self, Spatial};
 use crate::model::{ModelKind, Values};
@@ -62,7 +63,8 @@ impl ValidScenario {
         if let Some(plant) = self.spatial() {
             self.plan_spatial(&mut setup, *plant)?;
         }
-        if self.control.kind == ControlKind::Lqr {
+        // The spatial model has its own controller (plan_spatial).
+        if self.control.kind == ControlKind::Lqr && setup.spatial.is_none() {
             setup.control = Some(self.controller(&setup)?);
             let governed = super::govern::govern(&setup);
             if let Some(ctrl) = setup.control.as_mut() {
@@ -158,6 +160,7 @@ impl ValidScenario {
             friction: self.ground.friction,
             wheel_lift: self.stop.wheel_lift,
             slip: self.stop.slip,
+            control: None,
         };
         let mut y = State::<{ spatial::STATES }>::zeros();
         let (s, c) = i.yaw.sin_cos();
@@ -172,10 +175,14 @@ impl ValidScenario {
         y[spatial::YAWDOT] = i.yawdot;
         setup.force = input.force.clone();
         setup.drive = Drive::Force(Thrust);
+        setup.y0 = Values::of(&y);
+        let mut run = run;
+        if self.control.kind == ControlKind::Lqr {
+            run.control = Some(self.ride_controller(&plant, (i.x, i.yaw))?);
+        }
         setup.corners.extend(run.corners());
         setup.corners.extend(input.force.corners());
-        setup.y0 = Values::of(&y);
-        let forces = run.forces(&setup.force, 0.0);
+        let forces = run.forces(&setup.force, 0.0, y.as_slice());
         let contact = plant.contact_at(&y, &forces);
         for k in 0..2 {
             let side = ["left", "right"][k];
@@ -201,6 +208,32 @@ impl ValidScenario {
         }
         setup.spatial = Some(run);
         Ok(())
+    }
+
+    /// The spatial LQR, designed on this vehicle's own linearisation about rest.
+    fn ride_controller(
+        &self,
+        plant: &Spatial,
+        start: (f64, f64),
+    ) -> Result<RideController, ScenarioError> {
+        let lin = plant.linearise().ok_or_else(|| ScenarioError::Field {
+            key: "ground.slope".into(),
+            msg: format!(
+                "{} rad: no pitch holds the vehicle at rest there, so the controller has no trim",
+                self.ground.slope
+            ),
+        })?;
+        let (c, rider) = (&self.control, &self.rider);
+        let w = Weights {
+            q: c.q,
+            q_yaw: c.q_yaw,
+            r: c.r,
+        };
+        let commands = [
+            (rider.lean.clone().unwrap_or_default(), rider.lean_gain),
+            (rider.steer.clone().unwrap_or_default(), rider.steer_gain),
+        ];
+        Ok(RideController::design(&lin, w, commands, start)?)
     }
 }
 

@@ -8,6 +8,7 @@
 //! ```
 
 use super::{Setup, WheelSample};
+use crate::control::ride::RideController;
 use crate::input::{Affine, Force};
 use crate::model::spatial::{self, Contact, Forces, STATES, Spatial};
 use crate::ode::{State, System};
@@ -24,6 +25,8 @@ pub struct SpatialRun {
     pub friction: f64,
     pub wheel_lift: bool,
     pub slip: bool,
+    /// The LQR that balances and steers to the rider's commands (`control.kind = "lqr"`).
+    pub control: Option<RideController>,
 }
 
 impl SpatialRun {
@@ -33,16 +36,23 @@ impl SpatialRun {
         for f in &self.own {
             c.extend(f.corners());
         }
+        if let Some(ctrl) = &self.control {
+            c.extend(ctrl.corners());
+        }
         c
     }
 
-    /// The forces at `t` (right-hand values at a corner).
+    /// The forces at `(t, y)` (right-hand values at a corner).
     #[inline]
-    pub fn forces(&self, thrust: &Force, t: f64) -> Forces {
+    pub fn forces(&self, thrust: &Force, t: f64, y: &[f64]) -> Forces {
         let half = 0.5 * self.shared.at(t);
+        let c = self.control.as_ref().map_or([0.0; 2], |c| c.torques(t, y));
         Forces {
             thrust: thrust.at(t),
-            torque: [half + self.own[0].at(t), half + self.own[1].at(t)],
+            torque: [
+                half + self.own[0].at(t) + c[0],
+                half + self.own[1].at(t) + c[1],
+            ],
             q: [0.0; 3],
         }
     }
@@ -51,7 +61,8 @@ impl SpatialRun {
     pub fn contact(&self, thrust: &Force, t: f64, y: &[f64], dydt: &[f64]) -> Contact {
         let (y, d) = (state(y), state(dydt));
         let udot = [d[spatial::V], d[spatial::THETADOT], d[spatial::YAWDOT]];
-        self.plant.contact(&y, &udot, &self.forces(thrust, t))
+        self.plant
+            .contact(&y, &udot, &self.forces(thrust, t, y.as_slice()))
     }
 
     /// The smallest normal force \[N\]: ≤ 0 where a wheel lifts.
@@ -69,7 +80,7 @@ impl SpatialRun {
     /// Each wheel's torque, rate and load at `(t, y)`.
     pub fn sample(&self, thrust: &Force, t: f64, y: &[f64]) -> WheelSample {
         let ys = state(y);
-        let forces = self.forces(thrust, t);
+        let forces = self.forces(thrust, t, y);
         let c = self.plant.contact_at(&ys, &forces);
         WheelSample {
             torque: forces.torque,
@@ -112,9 +123,14 @@ impl System<STATES> for Wheeled<'_> {
     fn rhs(&self, t: f64, y: &State<STATES>, dydt: &mut State<STATES>) {
         let p = &self.pieces;
         let half = 0.5 * p[1].at(t);
+        let c = self
+            .run
+            .control
+            .as_ref()
+            .map_or([0.0; 2], |c| c.torques(t, y.as_slice()));
         let forces = Forces {
             thrust: p[0].at(t),
-            torque: [half + p[2].at(t), half + p[3].at(t)],
+            torque: [half + p[2].at(t) + c[0], half + p[3].at(t) + c[1]],
             q: [0.0; 3],
         };
         *dydt = self.run.plant.rates_with(y, &forces);

@@ -83,3 +83,59 @@ fn validation_names_the_field() {
         .is_err()
     );
 }
+
+/// The running integral against a fine trapezoid rule of the signal itself (exact on
+/// each affine piece, so only the pieces cut by a corner carry the quadrature's error).
+#[test]
+fn the_running_integral_of_every_form_is_exact() {
+    use dicycle::input::Integrated;
+    let forms = [
+        Force::Step {
+            value: 3.0,
+            t0: 0.7,
+        },
+        Force::Ramp {
+            slope: -2.0,
+            t0: 0.4,
+            initial: 1.5,
+        },
+        Force::Pulse {
+            value: 5.0,
+            t0: 0.25,
+            duration: 0.5,
+        },
+        Force::Table {
+            points: vec![[-1.0, 2.0], [0.5, 0.0], [1.2, 4.0], [2.0, -1.0]],
+        },
+    ];
+    for f in forms {
+        let g = Integrated::new(f.clone());
+        let n = 400_000;
+        let dt = 3.0 / n as f64;
+        let mut sum = 0.0;
+        for k in 0..n {
+            let (a, b) = (k as f64 * dt, (k + 1) as f64 * dt);
+            sum += 0.5 * (f.at(a) + f.at(b)) * dt;
+            if (k + 1) % 50_000 == 0 {
+                let exact = g.integral(b);
+                assert!(
+                    (exact - sum).abs() < 1e-4 * dt.sqrt().max(1e-6) + 5.0 * dt,
+                    "{f:?} at {b}: {exact} vs {sum}"
+                );
+            }
+        }
+        assert_eq!(g.integral(0.0), 0.0);
+    }
+    // By hand: a ramp 1.5 − 2(t − 0.4) from 0.4 s, flat before.
+    let r = Integrated::new(Force::Ramp {
+        slope: -2.0,
+        t0: 0.4,
+        initial: 1.5,
+    });
+    let want = 1.5 * 0.4 + 1.5 * 1.0 - 1.0 * 1.0 * 1.0;
+    assert!(
+        (r.integral(1.4) - want).abs() < 1e-14,
+        "{}",
+        r.integral(1.4)
+    );
+}

@@ -54,6 +54,9 @@ fn context(name: &str) -> &'static str {
             "[input.force]\nkind = \"ramp\"\nslope = 1\n"
         }
         n if n.starts_with("ground.") || n.starts_with("initial.yaw") => "model = \"spatial\"\n",
+        n if n.starts_with("rider.") => {
+            "model = \"spatial\"\ndrive = { kind = \"torque\" }\ncontrol = { kind = \"lqr\" }\n"
+        }
         n if n.starts_with("input.push.") => {
             "[input]\npush = { force = 1, t0 = 1, duration = 1 }\n"
         }
@@ -133,6 +136,9 @@ fn every_key_is_in_the_schema() {
         "input.torque_left" => "3",
         "input.torque_right" => "{ kind = \"pulse\", value = 2, t0 = 1, duration = 0.5 }",
         "stop.wheel_lift" | "stop.slip" => "false",
+        "control.q_yaw" => "[2, 0.5]",
+        "rider.lean" => "\"2deg\"",
+        "rider.steer" => "{ kind = \"table\", points = [[0, 0], [1, 0.2]] }",
         other => panic!("{other}: give an example value"),
     };
     for k in KEYS.iter().filter(|k| matches!(k.access, Access::Serde)) {

@@ -34,6 +34,7 @@ mod report;
 mod robust_control;
 mod rows;
 mod spatial_model;
+mod spatial_ride;
 mod spatial_run;
 mod study;
 mod sweep;

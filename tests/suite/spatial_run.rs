@@ -148,7 +148,27 @@ fn bad_spatial_input_exits_2_naming_the_key() {
             "torque_middle",
         ),
         (vec!["model=spatial", "ground.grip=1"], "grip"),
-        (vec!["model=spatial", "control.kind=lqr"], "control.kind"),
+        (vec!["model=spatial", "control.kind=lqr"], "drive.kind"),
+        (
+            vec![
+                "model=spatial",
+                "control.kind=lqr",
+                "drive.kind=torque",
+                "control.target_speed=2",
+            ],
+            "control.target_speed",
+        ),
+        (
+            vec![
+                "model=spatial",
+                "control.kind=lqr",
+                "drive.kind=torque",
+                "control.q_yaw=[0, 1]",
+            ],
+            "control.q_yaw",
+        ),
+        (vec!["model=spatial", "rider.lean=0.1"], "rider"),
+        (vec!["model=nonlinear", "rider.steer=0.1"], "rider"),
         (vec!["model=spatial", "vehicle.user_mass=70"], "vehicle"),
     ] {
         let mut args = vec!["simulate"];

@@ -1,0 +1,137 @@
+//! The spatial model's controller: LQR on its linearisation about rest with the two
+//! wheel torques as inputs, tracking the rider's commands (docs/control.md, "Riding the
+//! spatial model").
+//!
+//! ```text
+//! rider.lean ─×lean_gain─▶ v_ref, x_ref = ∫ v_ref      rider.steer ─×steer_gain─▶ ψ̇_ref, ψ_ref
+//! T = T* − K_p·[x − x_ref, v − v_ref, θ − θ*, θ̇]      D = −K_ψ·[ψ − ψ_ref, ψ̇ − ψ̇_ref]
+//! τ_L = (T − D)/2,  τ_R = (T + D)/2
+//! ```
+//!
+//! About rest the forward–pitch block feels only the sum T = τ_L + τ_R and the yaw block
+//! only the difference D = τ_R − τ_L, so the LQR of the whole (6 states, 2 inputs,
+//! R = diag(r, r) on (T, D)) is the two LQRs of the blocks, exactly. The yaw block is
+//! `ψ̈ = a ψ + b D` (a ≠ 0 only on a slope), whose Riccati equation has a closed form.
+
+use super::lqr::{self, LqrError, M4, V4};
+use crate::input::{Force, Integrated};
+use crate::model::spatial::{self, Linearised};
+
+/// The designed controller and the rider's commands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RideController {
+    /// Gains on [x − x_ref, v − v_ref, θ − θ*, θ̇] for T.
+    pub k_pitch: V4,
+    /// Gains on [ψ − ψ_ref, ψ̇ − ψ̇_ref] for D.
+    pub k_yaw: [f64; 2],
+    /// The pitch at rest and the total torque that holds it there.
+    pub trim_theta: f64,
+    pub trim_torque: f64,
+    /// The handlebar's forward lean \[rad\] and its integral.
+    pub lean: Integrated,
+    /// The handlebar's turn \[rad\] and its integral.
+    pub steer: Integrated,
+    /// m/s per rad, 1/s per rad.
+    pub lean_gain: f64,
+    pub steer_gain: f64,
+    /// Where the references start: x and ψ at t = 0.
+    pub x0: f64,
+    pub yaw0: f64,
+    /// Closed-loop poles of each block, for the outputs.
+    pub poles_pitch: [nalgebra::Complex<f64>; 4],
+}
+
+/// The weights: `q` on the pitch block, `q_yaw` on the yaw block, `r` on T and on D.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    pub q: [f64; 4],
+    pub q_yaw: [f64; 2],
+    pub r: f64,
+}
+
+/// The yaw block's gains for `ψ̈ = a ψ + b D`, `J = ∫ q₁ψ² + q₂ψ̇² + r D² dt`:
+/// `p₁₂ = r (a + √(a² + b² q₁/r)) / b²`, `p₂₂ = √(r (2 p₁₂ + q₂)) / |b|`,
+/// `K = (b/r) [p₁₂, p₂₂]`.
+pub fn yaw_gains(a: f64, b: f64, q: [f64; 2], r: f64) -> Result<[f64; 2], LqrError> {
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(LqrError::RNotPositive(r));
+    }
+    if !(b != 0.0 && b.is_finite() && a.is_finite()) {
+        return Err(LqrError::NotStabilisable { re: 0.0, im: 0.0 });
+    }
+    if !(q[0] > 0.0 && q[0].is_finite() && q[1] >= 0.0 && q[1].is_finite()) {
+        return Err(LqrError::QNotPsd {
+            q: q.to_vec(),
+            min_eig: q[0].min(q[1]),
+        });
+    }
+    let p12 = r * (a + (a * a + b * b * q[0] / r).sqrt()) / (b * b);
+    let p22 = (r * (2.0 * p12 + q[1])).sqrt() / b.abs();
+    Ok([b / r * p12, b / r * p22])
+}
+
+impl RideController {
+    /// Designs on `lin` (the plant's [`spatial::Spatial::linearise`]).
+    pub fn design(
+        lin: &Linearised,
+        w: Weights,
+        commands: [(Force, f64); 2],
+        start: (f64, f64),
+    ) -> Result<Self, LqrError> {
+        let a = M4::from_fn(|i, j| lin.a[i][j]);
+        // Per unit of T with τ_L = τ_R = T/2.
+        let b = V4::from_fn(|i, _| 0.5 * (lin.b[i][0] + lin.b[i][1]));
+        let pitch = lqr::design(&a, &b, &M4::from_diagonal(&V4::from(w.q)), w.r)?;
+        // ψ̈ per unit of D with τ_R − τ_L = D.
+        let b_yaw = 0.5 * (lin.b[5][1] - lin.b[5][0]);
+        let k_yaw = yaw_gains(lin.a[5][4], b_yaw, w.q_yaw, w.r)?;
+        let [(lean, lean_gain), (steer, steer_gain)] = commands;
+        Ok(RideController {
+            k_pitch: pitch.k,
+            k_yaw,
+            trim_theta: lin.trim_theta,
+            trim_torque: lin.trim_torque[0] + lin.trim_torque[1],
+            lean: Integrated::new(lean),
+            steer: Integrated::new(steer),
+            lean_gain,
+            steer_gain,
+            x0: start.0,
+            yaw0: start.1,
+            poles_pitch: pitch.poles,
+        })
+    }
+
+    /// Where the commands have corners (the torques' slopes jump there).
+    pub fn corners(&self) -> Vec<f64> {
+        let mut c = self.lean.signal.corners();
+        c.extend(self.steer.signal.corners());
+        c
+    }
+
+    /// The references at `t`: (x_ref, v_ref, ψ_ref, ψ̇_ref).
+    #[inline]
+    pub fn reference(&self, t: f64) -> [f64; 4] {
+        [
+            self.x0 + self.lean_gain * self.lean.integral(t),
+            self.lean_gain * self.lean.signal.at(t),
+            self.yaw0 + self.steer_gain * self.steer.integral(t),
+            self.steer_gain * self.steer.signal.at(t),
+        ]
+    }
+
+    /// (τ_L, τ_R) at `(t, y)` [N·m].
+    #[inline]
+    pub fn torques(&self, t: f64, y: &[f64]) -> [f64; 2] {
+        let [xr, vr, yr, wr] = self.reference(t);
+        let e = V4::new(
+            y[spatial::X] - xr,
+            y[spatial::V] - vr,
+            y[spatial::THETA] - self.trim_theta,
+            y[spatial::THETADOT],
+        );
+        let total = self.trim_torque - self.k_pitch.dot(&e);
+        let diff =
+            -(self.k_yaw[0] * (y[spatial::YAW] - yr) + self.k_yaw[1] * (y[spatial::YAWDOT] - wr));
+        [0.5 * (total - diff), 0.5 * (total + diff)]
+    }
+}
