@@ -33,6 +33,9 @@ pub const SCENARIOS: &[Bundled] = bundled![
     "scenarios/slalom.toml",
 ];
 
+/// Component files the report uses besides the built-in seed transporter.
+pub const MODELS: &[Bundled] = bundled!["models/recommended-transporter.toml"];
+
 pub const STUDIES: &[Bundled] = bundled![
     "studies/table4.toml",
     "studies/table5-iteration1.toml",

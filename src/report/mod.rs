@@ -10,6 +10,7 @@
 pub mod figures;
 pub mod html;
 
+mod real;
 mod runs;
 mod sources;
 mod studies;
@@ -81,14 +82,15 @@ pub const STEPS: &[&str] = &[
     "Effect of beta, Fig. 14",
     "Simulink against SimulationX, Fig. 15-16",
     "Controlled rides (Sec. 5.2)",
+    "The real transporter (spatial model)",
 ];
 
 /// The sections on the page, as [`STEPS`] indices: the seed's order.
-const PAGE: [usize; 9] = [1, 0, 2, 3, 4, 5, 6, 7, 8];
+const PAGE: [usize; 10] = [1, 0, 2, 3, 4, 5, 6, 7, 8, 9];
 
 // PAGE is a permutation of the steps: no section is dropped or shown twice.
 const _: () = {
-    let mut seen = [false; 9];
+    let mut seen = [false; 10];
     let mut i = 0;
     while i < PAGE.len() {
         assert!(PAGE[i] < STEPS.len() && !seen[PAGE[i]]);
@@ -102,7 +104,7 @@ const _: () = {
 pub fn report(out: &Path, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<Section>, Error> {
     let _lock = output::owned::open_out_dir(out, None)?;
     type Step = fn(&Path) -> Result<Section, Error>;
-    let steps: [Step; 9] = [
+    let steps: [Step; 10] = [
         studies::table4,
         runs::simulink_runs,
         runs::fig11,
@@ -112,6 +114,7 @@ pub fn report(out: &Path, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<S
         studies::beta_effect,
         studies::comparison,
         runs::controlled,
+        real::real_transporter,
     ];
     let mut done = Vec::with_capacity(steps.len());
     for (i, step) in steps.iter().enumerate() {

@@ -96,6 +96,19 @@ impl ValidScenario {
 }
 
 impl Scenario {
+    /// This scenario on the component file `text`, named `name` (its path in the
+    /// repository): read from memory, as the report does with the bundled models.
+    pub fn with_components_text(
+        mut self,
+        name: &str,
+        text: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let file = ComponentFile::parse(text, name)?;
+        self.components = Some(name.to_string());
+        self.loaded = valid::Loaded::preloaded(name, file);
+        Ok(self)
+    }
+
     /// The component file this scenario names, parsed once and shared by its clones.
     pub fn component_file(&self) -> Result<Arc<ComponentFile>, ScenarioError> {
         self.loaded.get(self.components.as_deref())

@@ -31,6 +31,14 @@ impl std::fmt::Debug for Loaded {
 }
 
 impl Loaded {
+    /// A cache that already holds `file` for `path`: a scenario built on an embedded
+    /// component file reads it from memory.
+    pub(crate) fn preloaded(path: &str, file: ComponentFile) -> Self {
+        let cell = OnceLock::new();
+        let _ = cell.set((Some(path.to_string()), Arc::new(file)));
+        Loaded(Arc::new(cell))
+    }
+
     /// The file at `path` (none: the built-in seed transporter): the shared one when it
     /// was loaded from the same path, else read and parsed (and kept, the first time).
     pub(crate) fn get(&self, path: Option<&str>) -> Result<Arc<ComponentFile>, ScenarioError> {

@@ -18,7 +18,7 @@ fn run_report(dir: &Path) -> String {
     assert!(stdout.contains("index.html"), "{stdout}");
     // Progress: one line per step, numbered.
     assert!(
-        stderr.contains("[1/9]") && stderr.contains("[9/9]"),
+        stderr.contains("[1/10]") && stderr.contains("[10/10]"),
         "{stderr}"
     );
     std::fs::read_to_string(dir.join("index.html")).unwrap()
@@ -137,17 +137,17 @@ fn report_tables_show_the_runs_json_and_the_page_is_deterministic() {
     }
     // Every section says its model, parameters, stop rule and command.
     let sections = html.matches("<section ").count();
-    assert_eq!(sections, 9);
+    assert_eq!(sections, 10);
     assert_eq!(
         html.matches("Model, parameters, stop rule:").count(),
         sections
     );
     assert_eq!(html.matches("<strong>Reproduce</strong>").count(), sections);
-    // Both players carry data.
+    // Every player carries data: two planar rides and the spatial circle.
     assert_eq!(
         html.matches("class=\"dicycle-player\" data-run=\"run-")
             .count(),
-        2
+        3
     );
 
     // Two runs give the same page and the same files.
