@@ -287,3 +287,45 @@ fn linearize_gives_the_pitch_and_yaw_blocks_with_wheel_torque_inputs() {
         "the centre of mass over the axle: {trim}"
     );
 }
+
+#[test]
+fn a_track_of_zero_and_a_chassis_with_nothing_to_pitch_exit_2() {
+    let dir = crate::common::fresh_dir("spatial-bad-files");
+    let seed = std::fs::read_to_string("models/seed-transporter.toml").unwrap();
+    let zero = seed
+        .replace(
+            "anchor = \"+y\", at = [0.0, 0.0635, 0.0]",
+            "at = [0.0, 0.0, 0.0]",
+        )
+        .replace(
+            "anchor = \"-y\", at = [0.0, -0.0635, 0.0]",
+            "at = [0.0, 0.0, 0.0]",
+        );
+    assert_ne!(zero, seed, "the wheels moved onto the axle midpoint");
+    let file = dir.join("zero-track.toml");
+    std::fs::write(&file, zero).unwrap();
+    let components = format!("components={}", file.display());
+    let (code, _, err) = dicycle(&["simulate", "--set", "model=spatial", "--set", &components]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("components") && err.contains("wheel1 and wheel2"),
+        "{err}"
+    );
+    // The chassis's centre of mass on the axle with no inertia: nothing resists pitching.
+    let mut args = vec!["simulate", "--set", "model=spatial"];
+    for s in [
+        "parts.body1.mass=0",
+        "parts.handlebar1.mass=0",
+        "parts.body1.ixx=0",
+        "parts.body1.iyy=0",
+        "parts.body1.izz=0",
+    ] {
+        args.extend(["--set", s]);
+    }
+    let (code, _, err) = dicycle(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("components") && !err.contains("panicked"),
+        "{err}"
+    );
+}
