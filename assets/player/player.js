@@ -1,180 +1,15 @@
-// dicycle player: replays one run in a 3D view and a side view, from the poses embedded
-// in the page (docs/formats.md, "Animation"). Plain JavaScript and Canvas 2D: no
+// dicycle player, part 3 of 3: replays one run in a 3D view and a side view, from the poses
+// embedded in the page (docs/formats.md, "Animation"). Plain JavaScript and Canvas 2D: no
 // libraries, no network. Each <div class="dicycle-player" data-run="ID"> gets the run in
-// <script type="application/json" id="ID">.
+// <script type="application/json" id="ID">. Drawing: scene.js; spatial runs: ground.js.
 (function () {
   "use strict";
 
+  var S = dicycleScene, G = dicycleGround;
+  var add = S.add, mesh = S.mesh, rgb = S.rgb, perspective = S.perspective, side = S.side;
+  var drawBodies = S.drawBodies, line = S.line;
   var DEG = 180 / Math.PI;
   var SPEEDS = [0.1, 0.25, 0.5, 1, 2, 4];
-
-  // --- geometry -------------------------------------------------------------------
-
-  function add(a, b) { return [a[0] + b[0], a[1] + b[1], a[2] + b[2]]; }
-  function sub(a, b) { return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]; }
-  function scale(a, s) { return [a[0] * s, a[1] * s, a[2] * s]; }
-  function dot(a, b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-  function cross(a, b) {
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-  }
-  function unit(a) { var n = Math.sqrt(dot(a, a)) || 1; return scale(a, 1 / n); }
-
-  // v rotated by the unit quaternion q = [w, x, y, z].
-  function rotate(q, v) {
-    var w = q[0], u = [q[1], q[2], q[3]];
-    var t = scale(cross(u, v), 2);
-    return add(add(v, scale(t, w)), cross(u, t));
-  }
-
-  // Meshes in the body frame: vertices and faces wound counter-clockwise seen from
-  // outside. A face with `mark` is drawn darker, so that a spinning wheel shows it.
-  function cuboid(lx, ly, lz) {
-    var v = [];
-    for (var i = 0; i < 8; i++) {
-      v.push([(i & 1 ? 0.5 : -0.5) * lx, (i & 2 ? 0.5 : -0.5) * ly, (i & 4 ? 0.5 : -0.5) * lz]);
-    }
-    var f = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    return { v: v, f: f.map(function (i) { return { i: i, mark: false }; }) };
-  }
-
-  function basis(axis) {
-    var a = unit(axis);
-    var helper = Math.abs(a[0]) < 0.9 ? [1, 0, 0] : [0, 1, 0];
-    var b = unit(cross(a, helper));
-    return [a, b, cross(a, b)];
-  }
-
-  function cylinder(r, h, axis, n) {
-    var e = basis(axis), v = [], f = [];
-    for (var k = 0; k < n; k++) {
-      var c = Math.cos(2 * Math.PI * k / n), s = Math.sin(2 * Math.PI * k / n);
-      var rim = add(scale(e[1], r * c), scale(e[2], r * s));
-      v.push(add(rim, scale(e[0], -h / 2)), add(rim, scale(e[0], h / 2)));
-    }
-    var top = [], bottom = [];
-    for (k = 0; k < n; k++) {
-      var k1 = (k + 1) % n;
-      f.push({ i: [2 * k, 2 * k1, 2 * k1 + 1, 2 * k + 1], mark: k % 6 === 0 });
-      top.push(2 * k + 1);
-      bottom.unshift(2 * k);
-    }
-    f.push({ i: top, mark: false }, { i: bottom, mark: false });
-    return { v: v, f: f };
-  }
-
-  function glyph(r) {
-    // An octahedron: a general body has no drawn shape, only a marker at its frame.
-    var v = [[r, 0, 0], [-r, 0, 0], [0, r, 0], [0, -r, 0], [0, 0, r], [0, 0, -r]];
-    var f = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
-    return { v: v, f: f.map(function (i) { return { i: i, mark: false }; }) };
-  }
-
-  // A latitude-longitude sphere (the sketch's head).
-  function sphere(r, n) {
-    var v = [], f = [], rows = n / 2;
-    for (var i = 0; i <= rows; i++) {
-      var a = Math.PI * i / rows;
-      for (var k = 0; k < n; k++) {
-        var b = 2 * Math.PI * k / n;
-        v.push([r * Math.sin(a) * Math.cos(b), r * Math.sin(a) * Math.sin(b), r * Math.cos(a)]);
-      }
-    }
-    for (i = 0; i < rows; i++) {
-      for (k = 0; k < n; k++) {
-        var k1 = (k + 1) % n;
-        f.push({ i: [i * n + k, (i + 1) * n + k, (i + 1) * n + k1, i * n + k1], mark: false });
-      }
-    }
-    return { v: v, f: f };
-  }
-
-  function mesh(shape) {
-    if (shape.kind === "cuboid") return cuboid(shape.lx, shape.ly, shape.lz);
-    if (shape.kind === "sphere") return sphere(shape.radius, 16);
-    if (shape.kind === "cylinder") return cylinder(shape.radius, shape.height, shape.axis, 24);
-    return glyph(Math.max(shape.radius || 0.05, 0.02));
-  }
-
-  function rgb(hex) {
-    var m = /^#([0-9a-f]{6})$/i.exec(hex || "");
-    var n = m ? parseInt(m[1], 16) : 0x888888;
-    return [(n >> 16) & 255, (n >> 8) & 255, n & 255];
-  }
-
-  function shade(c, k) {
-    return "rgb(" + Math.round(c[0] * k) + "," + Math.round(c[1] * k) + "," + Math.round(c[2] * k) + ")";
-  }
-
-  // --- cameras --------------------------------------------------------------------
-
-  // A camera maps a world point to [screen x, screen y, depth].
-  function perspective(eye, target, focal, w, h) {
-    var f = unit(sub(target, eye));
-    var r = unit(cross(f, [0, 0, 1]));
-    var u = cross(r, f);
-    return {
-      eye: eye,
-      view: function (p) { return unit(sub(p, eye)); },
-      project: function (p) {
-        var d = sub(p, eye), z = Math.max(dot(d, f), 1e-3);
-        return [w / 2 + focal * dot(d, r) / z, h / 2 - focal * dot(d, u) / z, z];
-      }
-    };
-  }
-
-  // Seen from -y (the rider's right): x to the right, z up.
-  function side(x0, z0, s, w, h) {
-    return {
-      view: function () { return [0, 1, 0]; },
-      project: function (p) { return [w / 2 + (p[0] - x0) * s, h - 24 - (p[2] - z0) * s, p[1]]; }
-    };
-  }
-
-  var LIGHT = unit([0.4, -0.6, 0.9]);
-
-  // Painter's algorithm over every body's faces: back faces culled, far faces first.
-  function drawBodies(ctx, cam, bodies, pose) {
-    var faces = [];
-    for (var b = 0; b < bodies.length; b++) {
-      var body = bodies[b], o = 7 * b;
-      var pos = [pose[o], pose[o + 1], pose[o + 2]];
-      var q = [pose[o + 3], pose[o + 4], pose[o + 5], pose[o + 6]];
-      var world = body.mesh.v.map(function (v) { return add(rotate(q, v), pos); });
-      var screen = world.map(cam.project);
-      for (var j = 0; j < body.mesh.f.length; j++) {
-        var face = body.mesh.f[j], idx = face.i;
-        var p0 = world[idx[0]], p1 = world[idx[1]], p2 = world[idx[2]];
-        var n = unit(cross(sub(p1, p0), sub(p2, p0)));
-        if (dot(n, cam.view(p0)) >= 0) continue;
-        var depth = 0;
-        for (var k = 0; k < idx.length; k++) depth += screen[idx[k]][2];
-        var light = 0.45 + 0.55 * Math.max(0, dot(n, LIGHT));
-        faces.push({ pts: idx.map(function (i) { return screen[i]; }), depth: depth / idx.length,
-          fill: shade(body.rgb, face.mark ? light * 0.55 : light) });
-      }
-    }
-    faces.sort(function (a, b) { return b.depth - a.depth; });
-    for (var i = 0; i < faces.length; i++) {
-      var pts = faces[i].pts;
-      ctx.beginPath();
-      ctx.moveTo(pts[0][0], pts[0][1]);
-      for (var m = 1; m < pts.length; m++) ctx.lineTo(pts[m][0], pts[m][1]);
-      ctx.closePath();
-      ctx.fillStyle = faces[i].fill;
-      ctx.strokeStyle = faces[i].fill;
-      ctx.lineWidth = 0.6;
-      ctx.fill();
-      ctx.stroke();
-    }
-  }
-
-  function line(ctx, cam, a, b) {
-    var p = cam.project(a), q = cam.project(b);
-    ctx.beginPath();
-    ctx.moveTo(p[0], p[1]);
-    ctx.lineTo(q[0], q[1]);
-    ctx.stroke();
-  }
 
   // --- the player -----------------------------------------------------------------
 
@@ -219,6 +54,8 @@
     this.bodies = run.bodies.map(function (b) {
       return { name: b.name, mesh: mesh(b.shape), rgb: rgb(b.color) };
     });
+    // A turning run carries its track and heading; the planar runs keep the views they had.
+    this.spatial = !!(run.px && run.py && run.yaw);
 
     root.classList.add("dicycle-ready");
     el("div", { class: "dp-title", text: run.title }, root);
@@ -241,7 +78,10 @@
     this.fit();
     if (window.ResizeObserver) new ResizeObserver(function () { self.fit(true); }).observe(views);
     else window.addEventListener("resize", function () { self.fit(true); });
-    el("div", { class: "dp-note", text: run.geometry + ". x forward, z up; grid and ticks every 0.5 m." }, root);
+    if (this.spatial) this.cameraControls(bar);
+    el("div", { class: "dp-note", text: run.geometry + (this.spatial
+      ? ". On the ground X is the initial heading, Y to its left, z up; the green line is the axle midpoint's track, the red one the start; the side view is in the vehicle's own frame. Grid every 0.5 m (coarser over a long ride in the orbit view); drag the 3D view to turn the camera."
+      : ". x forward, z up; grid and ticks every 0.5 m.") }, root);
 
     this.button.addEventListener("click", function () { self.playing ? self.pause() : self.play(); });
     this.scrub.addEventListener("input", function () {
@@ -251,6 +91,56 @@
     this.speedSel.addEventListener("change", function () { self.speed = parseFloat(self.speedSel.value); });
     this.show(0);
   }
+
+  // Follow (keep the vehicle centred) or orbit the whole ride; following, the camera can
+  // trail the heading. A drag on the 3D view turns the camera of the view shown.
+  Player.prototype.cameraControls = function (bar) {
+    var self = this;
+    this.ext = G.extent(this.run);
+    this.cams = G.views();
+    this.follow = true;
+    this.trail = false;
+    this.pathShown = 0;
+    var box = function (cls, text, on) {
+      var label = el("label", { class: "dp-cam", text: " " + text }, bar);
+      var input = el("input", { type: "checkbox", class: cls }, null);
+      input.checked = on;
+      label.insertBefore(input, label.firstChild);
+      return input;
+    };
+    this.followBox = box("dp-follow", "follow", true);
+    this.trailBox = box("dp-trail", "trail heading", false);
+    this.followBox.addEventListener("change", function () {
+      self.follow = self.followBox.checked;
+      self.trailBox.disabled = !self.follow;
+      self.redraw();
+    });
+    this.trailBox.addEventListener("change", function () { self.trail = self.trailBox.checked; self.redraw(); });
+    var c = this.view3d.el, from = null;
+    // Sideways drags turn the camera; up and down still scroll the page on a phone.
+    c.style.touchAction = "pan-y";
+    c.style.cursor = "grab";
+    c.addEventListener("pointerdown", function (e) {
+      from = [e.clientX, e.clientY];
+      if (c.setPointerCapture) c.setPointerCapture(e.pointerId);
+    });
+    c.addEventListener("pointermove", function (e) {
+      if (!from) return;
+      var v = self.cams[self.camName()];
+      v.az -= (e.clientX - from[0]) * 0.01;
+      v.el = Math.min(1.45, Math.max(0.03, v.el + (e.clientY - from[1]) * 0.01));
+      from = [e.clientX, e.clientY];
+      self.redraw();
+    });
+    var stop = function () { from = null; };
+    c.addEventListener("pointerup", stop);
+    c.addEventListener("pointercancel", stop);
+  };
+
+  Player.prototype.camName = function () { return this.follow ? (this.trail ? "trail" : "follow") : "orbit"; };
+
+  // Draws the frame shown again (a camera change while paused).
+  Player.prototype.redraw = function () { if (!this.playing) this.show(this.k, this.f); };
 
   Player.prototype.fit = function (redraw) {
     var w = Math.max(200, Math.floor(this.views.clientWidth));
@@ -314,13 +204,21 @@
         for (i = 0; i < 4; i++) pose[o + 3 + i] = q[i] / n;
       }
     }
-    return { t: mix(run.t), x: mix(run.x), xdot: mix(run.xdot), theta: mix(run.theta), pose: pose };
+    var fr = { t: mix(run.t), x: mix(run.x), xdot: mix(run.xdot), theta: mix(run.theta), pose: pose };
+    if (this.spatial) {
+      fr.px = mix(run.px);
+      fr.py = mix(run.py);
+      fr.yaw = mix(run.yaw);
+      if (run.wheel_speed_left) fr.wheels = [mix(run.wheel_speed_left), mix(run.wheel_speed_right)];
+    }
+    return fr;
   };
 
   Player.prototype.show = function (k, f) {
     var run = this.run;
     f = f || 0;
     this.k = k;
+    this.f = f;
     if (!this.playing) this.simT = run.t[k];
     this.scrub.value = k;
     var fr = this.frame(k, f), v = fr.xdot, th = fr.theta;
@@ -333,6 +231,13 @@
       text += "   \u03b8 + \u03b2 = " + fixed(hb, 4) + " rad (" + fixed(hb * DEG, 2) +
         "\u00b0; the handlebar rule stops at \u00b190\u00b0)";
     }
+    if (this.spatial) {
+      text += "\npx = " + fixed(fr.px, 3) + " m   py = " + fixed(fr.py, 3) + " m   yaw \u03c8 = " +
+        fixed(fr.yaw, 4) + " rad (" + fixed(fr.yaw * DEG, 1) + "\u00b0)";
+      if (fr.wheels) {
+        text += "   wheels: left " + fixed(fr.wheels[0], 2) + " rad/s, right " + fixed(fr.wheels[1], 2) + " rad/s";
+      }
+    }
     if (k === this.n - 1) text += "   end: " + run.end.reason + " at " + run.end.t.toFixed(4) + " s";
     this.readout.textContent = text;
     this.draw3d(fr);
@@ -340,7 +245,21 @@
     this.drawn++;
   };
 
+  Player.prototype.draw3dSpatial = function (fr) {
+    var c = this.view3d, ctx = c.ctx, name = this.camName();
+    var cam = G.camera(name, this.cams[name], fr, this.ext, c.w, c.h);
+    G.drawGround(ctx, cam, c.w, c.h);
+    this.pathShown = G.drawTrack(ctx, cam, this.run, this.k, fr);
+    this.eye = cam.eye;
+    drawBodies(ctx, cam, this.bodies, fr.pose);
+    ctx.fillStyle = "#3b4252";
+    ctx.font = "12px sans-serif";
+    var what = { follow: "following", trail: "trailing the heading", orbit: "orbit of the whole ride" }[name];
+    ctx.fillText("3D view, " + what + " (green: track, red: start)", 8, 16);
+  };
+
   Player.prototype.draw3d = function (fr) {
+    if (this.spatial) return this.draw3dSpatial(fr);
     var c = this.view3d, ctx = c.ctx, run = this.run, x = fr.x;
     ctx.fillStyle = "#f4f6fa";
     ctx.fillRect(0, 0, c.w, c.h);
@@ -380,10 +299,12 @@
     }
     ctx.strokeStyle = "#bf616a";
     line(ctx, cam, [run.x[0], 0, 0], [run.x[0], 2, 0]);
-    drawBodies(ctx, cam, this.bodies, fr.pose);
+    // A turning vehicle is seen in its own frame, its rolled distance along the ticks.
+    drawBodies(ctx, cam, this.bodies, this.spatial ? G.vehicleFrame(fr.pose, fr) : fr.pose);
     ctx.fillStyle = "#3b4252";
     ctx.font = "12px sans-serif";
-    ctx.fillText("side view, from the rider's right", 8, 16);
+    ctx.fillText(this.spatial ? "side view in the vehicle's frame; ticks: distance rolled"
+      : "side view, from the rider's right", 8, 16);
   };
 
   function mountAll() {

@@ -12,8 +12,13 @@ use crate::vehicle::Vehicle;
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
-/// The player, plain JavaScript on Canvas 2D (no libraries).
-pub const PLAYER_JS: &str = include_str!("../../assets/player/player.js");
+/// The player, plain JavaScript on Canvas 2D (no libraries): drawing, what spatial runs
+/// add, and the player itself, in that order (each file uses the ones before it).
+pub const PLAYER_JS: &str = concat!(
+    include_str!("../../assets/player/scene.js"),
+    include_str!("../../assets/player/ground.js"),
+    include_str!("../../assets/player/player.js")
+);
 /// Its styles, shared with the report page.
 pub const PLAYER_CSS: &str = include_str!("../../assets/player/player.css");
 
@@ -263,7 +268,7 @@ pub fn player_json(
                 .collect()
         })
         .collect();
-    json!({
+    let mut data = json!({
         "title": title,
         "model": scenario.model.name(),
         "beta": scenario.input.beta,
@@ -278,7 +283,45 @@ pub fn player_json(
         "bodies": scene.bodies,
         "poses": poses,
         "version": crate::VERSION,
-    })
+    });
+    add_track(&mut data, run, samples);
+    data
+}
+
+/// A run on the ground plane (the spatial model's) also carries the axle midpoint's track
+/// (px, py), the yaw and each wheel's rate, for the player's track, cameras and readouts;
+/// the planar runs' data stays as it was.
+fn add_track(data: &mut Value, run: &Run, samples: &[Sample]) {
+    let index = |name: &str| run.channels.iter().position(|c| c.name == name);
+    let (Some(px), Some(py), Some(yaw)) = (index("px"), index("py"), index("yaw")) else {
+        return;
+    };
+    let mut add = Vec::new();
+    for (key, i) in [("px", px), ("py", py), ("yaw", yaw)] {
+        let unit = if key == "yaw" { "rad" } else { "m" };
+        add.push((
+            key,
+            unit,
+            samples.iter().map(|s| s.y[i]).collect::<Vec<f64>>(),
+        ));
+    }
+    let wheels: Option<Vec<_>> = samples.iter().map(|s| s.wheels).collect();
+    if let Some(w) = wheels.filter(|w| !w.is_empty()) {
+        add.push((
+            "wheel_speed_left",
+            "rad/s",
+            w.iter().map(|w| w.speed[0]).collect(),
+        ));
+        add.push((
+            "wheel_speed_right",
+            "rad/s",
+            w.iter().map(|w| w.speed[1]).collect(),
+        ));
+    }
+    for (key, unit, values) in add {
+        data["units"][key] = json!(unit);
+        data[key] = json!(values);
+    }
 }
 
 /// The run data as a `<script type="application/json">` element with this id, and the

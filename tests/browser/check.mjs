@@ -4,16 +4,19 @@
 //   - every table holds numbers, every figure loads;
 //   - after Play, every player's canvases are drawn (not blank) and have moved;
 //   - players fill their container; at a phone's width (390 px) nothing overflows
-//     sideways; under the handlebar rule the readout shows θ + β.
+//     sideways; under the handlebar rule the readout shows θ + β;
+//   - a turning ride's player: camera toggles, track, ground (spatial.mjs).
 // Screenshots go to OUTDIR (CI artefacts).
-// Usage: node tests/browser/check.mjs REPORT_DIR/index.html ANIMATION.html OUTDIR [SKETCH.html]
-// (SKETCH.html: an analytic-model run under the handlebar rule.)
+// Usage: node tests/browser/check.mjs REPORT_DIR/index.html ANIMATION.html OUTDIR [SKETCH.html
+// [SPATIAL.html]] (SKETCH.html: an analytic-model run under the handlebar rule; SPATIAL.html:
+// a spatial-model ride over 100 m.)
 import { chromium } from "playwright-core";
 import { mkdirSync } from "node:fs";
 import { resolve } from "node:path";
 import { pathToFileURL } from "node:url";
+import { checkSpatial } from "./spatial.mjs";
 
-const [reportPath, animationPath, outDir, sketchPath] = process.argv.slice(2);
+const [reportPath, animationPath, outDir, sketchPath, spatialPath] = process.argv.slice(2);
 if (!reportPath || !animationPath || !outDir) {
   console.error("usage: node check.mjs REPORT/index.html ANIMATION.html OUTDIR");
   process.exit(2);
@@ -171,6 +174,8 @@ if (sketchPath) {
   console.log(`sketch: ${players[0].readout}`);
   await page.close();
 }
+
+if (spatialPath) await checkSpatial({ open, fail, checkPlayers, checkNarrow, outDir }, spatialPath);
 
 await browser.close();
 if (failures.length) {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The browser check (CI): installs Debian's chromium and playwright-core where missing,
-# writes the report and an animation with the release binary, and loads both in headless
-# Chromium (check.mjs), also at a phone's width. Screenshots: target/browser/*.png.
+# writes the report and animations (multibody, analytic sketch, a spatial ride) with the
+# release binary, and loads them in headless Chromium (check.mjs), also at a phone's width.
+# Screenshots: target/browser/*.png.
 # Builds with `cargo build --release`; CARGO_PROFILE_RELEASE_* variables pass through.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -26,5 +27,8 @@ cargo build --release --quiet
     --animate "$out/fig11.html" >/dev/null
 ./target/release/dicycle simulate --force 294.4 --beta 0.01 --theta0 0.24 --stop handlebar \
     --animate "$out/sketch.html" >/dev/null
+# A turning ride that ends over 100 m from its start (the slalom, then straight on).
+./target/release/dicycle simulate --scenario scenarios/slalom.toml --set stop.t_end=40 \
+    --animate "$out/spatial.html" >/dev/null
 CHROMIUM="$(command -v chromium)" node tests/browser/check.mjs \
-    "$out/report/index.html" "$out/fig11.html" "$out" "$out/sketch.html"
+    "$out/report/index.html" "$out/fig11.html" "$out" "$out/sketch.html" "$out/spatial.html"

@@ -3,6 +3,7 @@
 //! own or, for the analytic models, a sketch placed by the physics (axle at z = R, rider
 //! at L_G along φ = θ + β).
 
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -233,6 +234,114 @@ fn the_handlebar_rule_carries_beta_for_the_theta_plus_beta_readout() {
     assert!(js.contains("this.views.clientWidth") && !js.contains("canvas(views, 640"));
     assert!(!css.contains("660px"), "a fixed-width player");
     assert!(html.contains("name=\"viewport\""));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// trajectory.csv's columns by header name (the unit in brackets dropped).
+fn csv_columns(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| h.split(" [").next().unwrap().to_string())
+        .collect();
+    let mut cols: std::collections::HashMap<String, Vec<f64>> =
+        names.iter().map(|n| (n.clone(), vec![])).collect();
+    for line in lines {
+        for (name, v) in names.iter().zip(line.split(',')) {
+            cols.get_mut(name).unwrap().push(v.parse().unwrap());
+        }
+    }
+    cols
+}
+
+/// Body `b`'s pose at sample `k` of the page in the vehicle's frame: carried back from the
+/// track's point (px, py) and turned back by the yaw.
+fn in_vehicle_frame(data: &Value, k: usize, b: usize) -> (Vector3<f64>, UnitQuaternion<f64>) {
+    let p: Vec<f64> = data["poses"][k].as_array().unwrap()[7 * b..7 * b + 7]
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let at = |key: &str| data[key][k].as_f64().unwrap();
+    let back = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -at("yaw"));
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(p[3], p[4], p[5], p[6]));
+    (
+        back * Vector3::new(p[0] - at("px"), p[1] - at("py"), p[2]),
+        back * q,
+    )
+}
+
+#[test]
+fn spatial_animation_carries_the_track_the_yaw_and_each_wheels_rate() {
+    let dir = tmp("spatial");
+    let (data, summary, rows, _) = animate(&dir, &["--scenario", "scenarios/turn-circle.toml"]);
+    check_same_run(&data, &summary, &rows);
+    let csv = csv_columns(&dir.join("out/trajectory.csv"));
+    // The track, the heading and the wheel rates are trajectory.csv's, same digits.
+    for (key, unit) in [
+        ("px", "m"),
+        ("py", "m"),
+        ("yaw", "rad"),
+        ("wheel_speed_left", "rad/s"),
+        ("wheel_speed_right", "rad/s"),
+    ] {
+        assert_eq!(column(&data, key), csv[key], "{key}");
+        assert_eq!(data["units"][key], unit, "{key}");
+    }
+    // A turning ride: the track leaves the start's axis and the heading turns.
+    let (py, yaw) = (column(&data, "py"), column(&data, "yaw"));
+    assert!(py.iter().any(|v| v.abs() > 5.0));
+    assert!(yaw.last().unwrap().abs() > 6.0);
+    let rates = [
+        column(&data, "wheel_speed_left"),
+        column(&data, "wheel_speed_right"),
+    ];
+    assert!(
+        rates[0]
+            .iter()
+            .zip(&rates[1])
+            .any(|(l, r)| (l - r).abs() > 1.0),
+        "the wheels turn alike"
+    );
+    let names: Vec<&str> = data["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["name"].as_str().unwrap())
+        .collect();
+    let wheels = ["wheel1", "wheel2"].map(|w| names.iter().position(|n| *n == w).unwrap());
+    let t = column(&data, "t");
+    for k in 0..t.len() {
+        // The drawn wheels straddle the track's point, one each side of the heading.
+        let [a, b] = wheels.map(|w| in_vehicle_frame(&data, k, w).0);
+        assert!(
+            (a + b).xy().norm() < 2e-5 && a.x.abs() < 1e-5 && a.y * b.y < 0.0,
+            "sample {k}: wheels at {a:?} and {b:?}"
+        );
+        if k + 1 == t.len() {
+            break;
+        }
+        // Each wheel turns about its axle, in the vehicle's frame, at its own rate.
+        for w in wheels {
+            let (at, q0) = in_vehicle_frame(&data, k, w);
+            let rate = &rates[if at.y > 0.0 { 0 } else { 1 }];
+            let step = in_vehicle_frame(&data, k + 1, w).1 * q0.inverse();
+            let (axis, angle) = step
+                .axis_angle()
+                .map_or((Vector3::y(), 0.0), |(a, g)| (a.into_inner(), g));
+            assert!(
+                angle < 1e-6 || axis.y.abs() > 1.0 - 1e-6,
+                "sample {k}: axis {axis:?}"
+            );
+            let want = 0.5 * (rate[k] + rate[k + 1]) * (t[k + 1] - t[k]);
+            assert!(
+                (angle * axis.y.signum() - want).abs() < 1e-4,
+                "sample {k}: wheel {w} turned {angle} rad about {axis:?}, its rate gives {want}"
+            );
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
