@@ -23,7 +23,23 @@ pub use trajectory::{trajectory_csv, trajectory_header, write_trajectory};
 
 /// A one-line description of what a run simulates, for plot and player titles.
 pub fn run_title(scenario: &Scenario) -> String {
+    let spatial = scenario.model == crate::model::ModelKind::Spatial;
     let drive = match scenario.control.kind {
+        crate::scenario::ControlKind::Lqr if spatial => {
+            "LQR on both wheel torques to the rider's lean and steer".to_string()
+        }
+        crate::scenario::ControlKind::None if spatial => {
+            let t = |f: &Option<crate::input::Force>| {
+                f.as_ref()
+                    .map_or("none".into(), |f| f.describe().replace(" N", " N*m"))
+            };
+            format!(
+                "torque {}, left {}, right {}",
+                t(&scenario.input.torque),
+                t(&scenario.input.torque_left),
+                t(&scenario.input.torque_right)
+            )
+        }
         crate::scenario::ControlKind::Lqr => format!(
             "LQR controller to {} m/s",
             plot::num(scenario.control.target_speed, 5)
