@@ -42,6 +42,11 @@ pub struct Design {
 /// The LQR gains for the scenario's `control` weights on the design vehicle's linear
 /// model (docs/control.md).
 pub fn design(scenario: &ValidScenario) -> Result<Design, Error> {
+    if scenario.model == crate::model::ModelKind::Spatial {
+        return Err(Error::input(
+            "model: \"spatial\": control design shows the planar force-input LQR; the spatial controller's gains come from linearize --model spatial (docs/control.md, \"Riding the spatial model\")",
+        ));
+    }
     let (_, ss, lqr) = scenario.lqr_design()?;
     Ok(Design {
         q: scenario.control.q,

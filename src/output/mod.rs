@@ -33,12 +33,15 @@ pub fn run_title(scenario: &Scenario) -> String {
                 f.as_ref()
                     .map_or("none".into(), |f| f.describe().replace(" N", " N*m"))
             };
-            format!(
-                "torque {}, left {}, right {}",
-                t(&scenario.input.torque),
-                t(&scenario.input.torque_left),
-                t(&scenario.input.torque_right)
-            )
+            match scenario.drive.kind {
+                crate::scenario::DriveKind::Torque => format!(
+                    "torque {}, left {}, right {}",
+                    t(&scenario.input.torque),
+                    t(&scenario.input.torque_left),
+                    t(&scenario.input.torque_right)
+                ),
+                _ => format!("F: {}", scenario.input.force.describe()),
+            }
         }
         crate::scenario::ControlKind::Lqr => format!(
             "LQR controller to {} m/s",

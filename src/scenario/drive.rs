@@ -66,6 +66,11 @@ fn signal<'de, D: Deserializer<'de>>(d: D, dim: Dim) -> Result<Option<Force>, D:
             )
         }
         fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+            if self.0 == Dim::Angle && v.abs() > std::f64::consts::TAU {
+                return Err(E::custom(format!(
+                    "{v} rad is more than a full turn (2π rad); angles without a unit are radians: did you mean {v}deg?"
+                )));
+            }
             Ok(Some(Force::Step { value: v, t0: 0.0 }))
         }
         fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {

@@ -237,6 +237,29 @@ impl Scenario {
                     .into(),
             );
         }
+        let planar = super::ControlCfg::default();
+        for (key, set) in [
+            ("control.force_limit", c.force_limit != planar.force_limit),
+            ("control.rate_limit", c.rate_limit != planar.rate_limit),
+        ] {
+            if set {
+                return field(
+                    key,
+                    "the spatial controller has no force limit or speed ramp yet; shape the rider's commands (rider.lean, rider.steer) instead".into(),
+                );
+            }
+        }
+        let turning =
+            self.rider.steer.is_some() || self.initial.yaw != 0.0 || self.initial.yawdot != 0.0;
+        if lqr && self.ground.slope != 0.0 && turning {
+            return field(
+                "ground.slope",
+                format!(
+                    "{} rad: the spatial controller holds a slope only heading straight up or down it (its trim is designed at yaw 0); turning on a slope (rider.steer, initial.yaw, initial.yawdot) is not built yet",
+                    self.ground.slope
+                ),
+            );
+        }
         if lqr && c.target_speed != 0.0 {
             return field(
                 "control.target_speed",

@@ -188,7 +188,7 @@ impl ValidScenario {
             let side = ["left", "right"][k];
             if run.wheel_lift && contact.normal[k] <= 0.0 {
                 return Err(ScenarioError::Field {
-                    key: "initial".into(),
+                    key: "initial.theta".into(),
                     msg: format!(
                         "the {side} wheel is off the ground at t = 0 (normal force {:.6} N): start closer to upright or slower in the turn, or set stop.wheel_lift = false",
                         contact.normal[k]
@@ -223,6 +223,34 @@ impl ValidScenario {
                 self.ground.slope
             ),
         })?;
+        // The block split is exact only for a vehicle symmetric about its x–z plane.
+        let scale = lin
+            .a
+            .iter()
+            .flatten()
+            .chain(lin.b.iter().flatten())
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        let coupled = (0..6).any(|i| {
+            (0..6).any(|j| (i < 4) != (j < 4) && lin.a[i][j].abs() > 1e-9 * scale)
+                || (i < 4 && (lin.b[i][0] - lin.b[i][1]).abs() > 1e-9 * scale)
+                || (i >= 4 && (lin.b[i][0] + lin.b[i][1]).abs() > 1e-9 * scale)
+        });
+        let mut rest = State::<{ spatial::STATES }>::zeros();
+        rest[spatial::THETA] = lin.trim_theta;
+        let forces = spatial::Forces {
+            torque: lin.trim_torque,
+            ..Default::default()
+        };
+        let drift = plant
+            .accel(&rest, &forces)
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        if coupled || drift > 1e-9 {
+            return Err(ScenarioError::Field {
+                key: "components".into(),
+                msg: "the spatial controller needs a vehicle symmetric about its x-z plane (equal wheels, centre of mass and products of inertia in that plane): this one couples pitch and yaw at rest".into(),
+            });
+        }
         let (c, rider) = (&self.control, &self.rider);
         let w = Weights {
             q: c.q,

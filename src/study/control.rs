@@ -3,7 +3,6 @@
 
 use crate::control::SPEED_LIMIT;
 use crate::error::Kind;
-use crate::model::ModelKind;
 use crate::model::Push;
 use crate::scenario::{ControlKind, Scenario, ScenarioError};
 use rand_pcg::rand_core::{Rng, SeedableRng};
@@ -240,10 +239,14 @@ pub fn robustness_check(base: &Scenario, n: u64) -> Result<Scenario, ScenarioErr
         });
     }
     require_controller(base, "robustness")?;
-    if base.model == ModelKind::Multibody {
+    if base.model.uses_tree() {
         return Err(ScenarioError::Field {
             key: "model".into(),
-            msg: "\"multibody\": robustness samples vehicle.user_mass, com_distance and user_inertia, which the multibody model does not use (use nonlinear or linear)".into(),
+            msg: format!(
+                "\"{}\": robustness samples vehicle.user_mass, com_distance and user_inertia, which the {} model does not use (use nonlinear or linear)",
+                base.model.name(),
+                base.model.name()
+            ),
         });
     }
     let mut base = base.clone();

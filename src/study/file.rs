@@ -9,7 +9,6 @@
 use super::axis::{axis_override, flatten, parse_axis};
 use super::select::{Constraint, Objective};
 use super::{Classify, DEFAULT_MAX_VARIANTS, Mode, Refine, Study, StudyError, bad};
-use crate::model::ModelKind;
 use crate::scenario::{self, Scenario};
 use serde::Deserialize;
 use std::path::Path;
@@ -302,17 +301,17 @@ impl Study {
         if axes.is_empty() {
             return Err(bad("vary", "empty: a study varies at least one key"));
         }
-        let multibody = base.model == ModelKind::Multibody
+        let multibody = base.model.uses_tree()
             || axes
                 .iter()
-                .any(|a| matches!(a, super::Axis::Model(m) if m.contains(&ModelKind::Multibody)));
+                .any(|a| matches!(a, super::Axis::Model(m) if m.iter().any(|k| k.uses_tree())));
         if let Some(a) = axes
             .iter()
             .find(|a| multibody && a.param().is_some_and(|p| p.is_vehicle()))
         {
             return Err(bad(
                 &format!("vary.{}", a.key()),
-                "vehicle.* keys describe the analytic models and do nothing on model = multibody; vary parts.<body>.<field> instead (for example parts.wheel1.mass)",
+                "vehicle.* keys describe the analytic models and do nothing on model = multibody or spatial; vary parts.<body>.<field> instead (for example parts.wheel1.mass)",
             ));
         }
         let study = Study {

@@ -168,6 +168,34 @@ fn bad_spatial_input_exits_2_naming_the_key() {
             "control.q_yaw",
         ),
         (vec!["model=spatial", "rider.lean=0.1"], "rider"),
+        (
+            vec![
+                "model=spatial",
+                "control.kind=lqr",
+                "drive.kind=torque",
+                "ground.slope=3deg",
+                "rider.steer=0.1",
+            ],
+            "ground.slope",
+        ),
+        (
+            vec![
+                "model=spatial",
+                "control.kind=lqr",
+                "drive.kind=torque",
+                "control.force_limit=100",
+            ],
+            "control.force_limit",
+        ),
+        (
+            vec![
+                "model=spatial",
+                "control.kind=lqr",
+                "drive.kind=torque",
+                "rider.lean=10",
+            ],
+            "10deg",
+        ),
         (vec!["model=nonlinear", "rider.steer=0.1"], "rider"),
         (vec!["model=spatial", "vehicle.user_mass=70"], "vehicle"),
     ] {
@@ -328,4 +356,25 @@ fn a_track_of_zero_and_a_chassis_with_nothing_to_pitch_exit_2() {
         err.contains("components") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+#[test]
+fn control_design_and_robustness_refuse_the_spatial_model() {
+    for cmd in [["control", "design"], ["control", "robustness"]] {
+        let (code, _, err) = dicycle(&[
+            cmd[0],
+            cmd[1],
+            "--set",
+            "model=spatial",
+            "--set",
+            "control.kind=lqr",
+            "--set",
+            "drive.kind=torque",
+        ]);
+        assert_eq!(code, 2, "{cmd:?}: {err}");
+        assert!(
+            err.contains("spatial") && !err.contains("panicked"),
+            "{cmd:?}: {err}"
+        );
+    }
 }

@@ -125,17 +125,17 @@ pub const CHANNELS: &[Channel] = &[
     Channel {
         name: "px",
         unit: "m",
-        doc: "axle midpoint on the ground plane, along the initial heading (uphill)",
+        doc: "axle midpoint on the ground plane, along its X axis (uphill; the heading at initial.yaw = 0)",
     },
     Channel {
         name: "py",
         unit: "m",
-        doc: "axle midpoint on the ground plane, to the initial left",
+        doc: "axle midpoint on the ground plane, along its Y axis (to the left of X)",
     },
     Channel {
         name: "yaw",
         unit: "rad",
-        doc: "heading from the initial one, > 0 turning left",
+        doc: "heading from the ground's X axis (uphill), > 0 to the left",
     },
     Channel {
         name: "yawdot",

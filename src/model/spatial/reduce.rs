@@ -25,6 +25,30 @@ fn rigid(i: &Inertia, origin: &V3) -> Rigid {
     }
 }
 
+/// The thrust of the spatial model acts at the axle midpoint along the heading: every
+/// force of the file must be one that does (as the seed's does).
+fn check_forces(tree: &Model, data: &Data, o: &V3) -> Result<(), String> {
+    for f in &tree.forces {
+        let dir = if f.world {
+            f.direction
+        } else {
+            data.o_m_i[f.link].rot * f.direction
+        };
+        let at = data.o_m_i[f.link].point(&f.point) - *o;
+        if f.link != tree.translation
+            || (dir - V3::x()).norm() > TOL
+            || at.x.abs() > TOL
+            || at.z.abs() > TOL
+        {
+            return Err(format!(
+                "force {:?}: the spatial model applies input.force at the axle midpoint along the heading, so a force must act on the translating part along +x through the axle",
+                f.name
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Params {
     /// Groups a built tree. Err names the joint or body that does not fit the
     /// transporter's layout (two rolling wheels on one axle, a chassis pitching about
@@ -116,6 +140,7 @@ impl Params {
                 lean.joint
             ));
         }
+        check_forces(tree, &data, &o)?;
         let mut below = vec![false; n];
         let mut chassis = Inertia::zero();
         for l in 0..n {
@@ -167,6 +192,11 @@ pub fn poses(tree: &Model, y: &[f64], yaw0: f64, out: &mut Vec<crate::model::mul
     let mut data = Data::new(tree);
     algorithms::forward_kinematics(tree, &mut data, &vec![0.0; n]);
     let turned = y[YAW] - yaw0;
+    // The wheels' offsets along the axle, from its midpoint.
+    let wheels: Vec<usize> = (0..n)
+        .filter(|&l| l != tree.lean && l != tree.translation && tree.links[l].coupling.reduced == 0)
+        .collect();
+    let mid = wheels.iter().map(|&l| data.o_m_i[l].pos.y).sum::<f64>() / wheels.len().max(1) as f64;
     let mut q = vec![0.0; n];
     for (l, link) in tree.links.iter().enumerate() {
         q[l] = if l == tree.lean {
@@ -175,7 +205,7 @@ pub fn poses(tree: &Model, y: &[f64], yaw0: f64, out: &mut Vec<crate::model::mul
             0.0
         } else {
             // r φ = x ∓ d ψ, with the side from where the wheel sits.
-            let d = data.o_m_i[l].pos.y;
+            let d = data.o_m_i[l].pos.y - mid;
             link.coupling.ratio * (y[X] - d * turned)
         };
     }
