@@ -96,9 +96,7 @@ pub(crate) struct Sampler<'a> {
     pub out: &'a mut Vec<Sample>,
     pub dt: f64,
     pub next: u64,
-    pub force: &'a Force,
-    pub control: Option<&'a Controller>,
-    pub drive: Drive,
+    /// The schedule, controller, drive and wheels are the setup's.
     pub setup: &'a Setup,
 }
 
@@ -117,12 +115,13 @@ impl Sampler<'_> {
             if t > dense.t0 {
                 let (ys, _) = dense.eval(t);
                 let planar = roles.planar(&ys);
-                let u = command(self.force.at(t), self.control, t, &planar);
+                let s = self.setup;
+                let u = command(s.force.at(t), s.control.as_ref(), t, &planar);
                 self.out.push(Sample {
                     t,
                     y: Values::of(&ys),
                     force: u,
-                    drive: drive_sample(&self.drive, u, &planar),
+                    drive: drive_sample(&s.drive, u, &planar),
                     wheels: self.setup.wheels_at(t, ys.as_slice()),
                 });
             }
