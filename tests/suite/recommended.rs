@@ -2,9 +2,10 @@
 //! base pitches with the handlebar and the user, the handlebar on the base's front edge.
 
 use crate::common::dicycle;
+use crate::spatial_model::{NoEvents, PlanarHub, Ride};
 use dicycle::model::multibody::{ComponentFile, Model, Reduced};
-use dicycle::model::spatial::{self, Forces, Params, Spatial};
-use dicycle::ode::{self, EventSpec, Events, Options, State};
+use dicycle::model::spatial::{self, Params, Spatial};
+use dicycle::ode::{self, Options, State};
 use nalgebra::{Matrix3, Vector3};
 
 const FILE: &str = concat!(
@@ -184,49 +185,6 @@ fn the_handlebar_stays_the_stop_rule_and_leans_by_beta_about_the_front_edge() {
     }
 }
 
-/// The planar torque-driven tree: hub torque τ gives τ/R on x and −τ on θ (the stator
-/// pitches with the chassis).
-struct PlanarHub<'m> {
-    reduced: Reduced<'m>,
-    torque: f64,
-    radius: f64,
-}
-
-impl ode::System<4> for PlanarHub<'_> {
-    fn rhs(&self, _t: f64, y: &State<4>, dydt: &mut State<4>) {
-        let (xdd, thdd) = self
-            .reduced
-            .accel_q(y, 0.0, self.torque / self.radius, -self.torque);
-        *dydt = State::<4>::new(y[1], xdd, y[3], thdd);
-    }
-}
-
-/// Equal constant torques on both wheels.
-struct Ride {
-    plant: Spatial,
-    torque: f64,
-}
-
-impl ode::System<{ spatial::STATES }> for Ride {
-    fn rhs(&self, _t: f64, y: &State<{ spatial::STATES }>, dydt: &mut State<{ spatial::STATES }>) {
-        let forces = Forces {
-            torque: [0.5 * self.torque; 2],
-            ..Forces::default()
-        };
-        *dydt = self.plant.rates_with(y, &forces);
-    }
-}
-
-struct NoEvents;
-impl<const M: usize> Events<M> for NoEvents {
-    fn specs(&self) -> &[EventSpec] {
-        &[]
-    }
-    fn value(&self, _: usize, _: f64, _: &State<M>, _: &State<M>) -> f64 {
-        0.0
-    }
-}
-
 fn run<const M: usize, S: ode::System<M>>(sys: S, y: State<M>, t0: f64, t1: f64) -> State<M> {
     let opts = Options {
         rtol: 1e-12,
@@ -251,11 +209,16 @@ fn equal_torques_without_yaw_give_the_planar_multibody_run_to_1e_9() {
     // To 1 s: the rider falls back, but not yet through the ground.
     for k in 1..=5 {
         let t1 = 0.2 * k as f64;
-        y = run(Ride { plant, torque }, y, time, t1);
+        let ride = Ride {
+            plant,
+            torque: [[0.5 * torque, 0.0]; 2],
+        };
+        y = run(ride, y, time, t1);
         let planar = PlanarHub {
             reduced: Reduced::new(&t),
             torque,
             radius: plant.params.radius,
+            sigma: 1.0,
         };
         p = run(planar, p, time, t1);
         time = t1;

@@ -98,9 +98,9 @@ fn right_hand_side_and_contact_forces_match_the_sympy_kane_model() {
 }
 
 /// Torques constant or `c0 + c1 t` per wheel, as the reference's cases give them.
-struct Ride {
-    plant: Spatial,
-    torque: [[f64; 2]; 2],
+pub(crate) struct Ride {
+    pub(crate) plant: Spatial,
+    pub(crate) torque: [[f64; 2]; 2],
 }
 
 impl ode::System<N> for Ride {
@@ -114,7 +114,7 @@ impl ode::System<N> for Ride {
     }
 }
 
-struct NoEvents;
+pub(crate) struct NoEvents;
 impl<const M: usize> Events<M> for NoEvents {
     fn specs(&self) -> &[EventSpec] {
         &[]
@@ -249,11 +249,11 @@ fn the_seed_file_reduces_to_the_reference_seed_vehicle() {
 
 /// The planar torque-driven multibody tree (hub torque τ on x and its reaction on θ)
 /// as a right-hand side.
-struct PlanarHub<'m> {
-    reduced: dicycle::model::multibody::Reduced<'m>,
-    torque: f64,
-    radius: f64,
-    sigma: f64,
+pub(crate) struct PlanarHub<'m> {
+    pub(crate) reduced: dicycle::model::multibody::Reduced<'m>,
+    pub(crate) torque: f64,
+    pub(crate) radius: f64,
+    pub(crate) sigma: f64,
 }
 
 impl ode::System<4> for PlanarHub<'_> {
