@@ -76,6 +76,14 @@ pub fn range(
     crate::study::range::cruise(scenario, speeds)
 }
 
+/// The steepest slope held at each steady speed (`dicycle control climb`).
+pub fn climb(
+    scenario: &ValidScenario,
+    speeds: &[f64],
+) -> Result<Vec<crate::study::climb::Climb>, Error> {
+    crate::study::climb::climb(scenario, speeds)
+}
+
 /// A Monte Carlo over riders on the scenario's fixed gains.
 #[derive(Debug, Clone)]
 pub struct RobustnessRequest {

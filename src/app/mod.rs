@@ -23,7 +23,7 @@ mod study;
 
 pub use crate::error::{Error, Kind};
 pub use control::{
-    Design, PUSH_DEFAULTS, RobustnessRequest, control_scenario, design, push_limits, range,
+    Design, PUSH_DEFAULTS, RobustnessRequest, climb, control_scenario, design, push_limits, range,
     robustness, size_motor,
 };
 pub use linearize::{
@@ -34,7 +34,8 @@ pub use simulate::{
     Inspect, Inspected, Simulate, Simulated, inspect, linearize, linearize_spatial, simulate,
 };
 pub use study::{
-    Optimize, Optimized, Sweep, Swept, bundled_scenario, bundled_study, load_study, optimize, sweep,
+    Optimize, Optimized, Sweep, Swept, bundled_scenario, bundled_scenario_with, bundled_study,
+    load_study, optimize, sweep,
 };
 
 use crate::scenario::{Scenario, ValidScenario, split_assignment};

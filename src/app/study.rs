@@ -20,8 +20,17 @@ fn bundled_file(path: &str) -> Result<bundled::Bundled, Error> {
 
 /// A bundled scenario (`scenarios/<name>.toml`), as the file pins it.
 pub fn bundled_scenario(path: &str) -> Result<ValidScenario, Error> {
+    bundled_scenario_with(path, &[])
+}
+
+/// A bundled scenario with `key = value` overrides, as `--scenario FILE --set ...`.
+pub fn bundled_scenario_with(path: &str, sets: &[(&str, &str)]) -> Result<ValidScenario, Error> {
     let b = bundled_file(path)?;
-    Scenario::resolve_text(b.text, b.path, Path::new("scenarios"), &[])
+    let sets: Vec<_> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scenario::resolve_text(b.text, b.path, Path::new("scenarios"), &sets)
 }
 
 /// A bundled study (`studies/<name>.toml`), as the file pins it.

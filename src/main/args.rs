@@ -126,13 +126,19 @@ pub enum ControlCmd {
         after_help = "Examples:\n  dicycle control range --scenario scenarios/nxtway-gs.toml --set ground.rolling_resistance=0.02 --speed 0.2 --speed 0.4\n  dicycle control range --model spatial --set drive.kind=motor --set ground.rolling_resistance=0.01 --set air.drag_area=0.6 --format json"
     )]
     Range(RangeArgs),
+    /// The steepest hill the motors climb at steady speeds, and what limits it: the
+    /// current limit, the bus voltage, the tyres' grip or the lean (docs/motor.md, "Climbing").
+    #[command(
+        after_help = "Examples:\n  dicycle control climb --model spatial --set drive.kind=motor\n  dicycle control climb --scenario scenarios/slope-climb.toml --speed 1.5 --format json"
+    )]
+    Climb(RangeArgs),
 }
 
 #[derive(clap::Args)]
 pub struct RangeArgs {
     #[command(flatten)]
     pub common: ScenarioArgs,
-    /// linear | nonlinear | multibody | spatial: the range needs spatial.
+    /// linear | nonlinear | multibody | spatial: range and climb need spatial.
     #[arg(long)]
     pub model: Option<String>,
     /// A steady speed, m/s or with a unit (15km/h); repeatable [default: 5, 10, 15 and 20 km/h].

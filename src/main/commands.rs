@@ -19,6 +19,7 @@ pub fn run(cli: Cli) -> Result<String, Error> {
             ControlCmd::Robustness(a) => robustness(a),
             ControlCmd::MotorSize(a) => motor_size(a),
             ControlCmd::Range(a) => range(a),
+            ControlCmd::Climb(a) => climb(a),
         },
         Command::Inspect(a) => inspect(a),
         Command::Report { out } => report(&out),
@@ -179,6 +180,25 @@ fn motor_size(a: PushLimitArgs) -> Result<String, Error> {
 }
 
 fn range(a: RangeArgs) -> Result<String, Error> {
+    let (scenario, speeds) = steady_speeds(&a)?;
+    let rows = app::range(&scenario, &speeds)?;
+    Ok(match a.format {
+        Format::Json => pretty(&output::control::range_json(&rows)),
+        _ => output::control::range_table(&rows),
+    })
+}
+
+fn climb(a: RangeArgs) -> Result<String, Error> {
+    let (scenario, speeds) = steady_speeds(&a)?;
+    let rows = app::climb(&scenario, &speeds)?;
+    Ok(match a.format {
+        Format::Json => pretty(&output::control::climb_json(&rows)),
+        _ => output::control::climb_table(&rows),
+    })
+}
+
+/// The scenario and `--speed`s of `range` and `climb` [default: 5, 10, 15 and 20 km/h].
+fn steady_speeds(a: &RangeArgs) -> Result<(dicycle::scenario::ValidScenario, Vec<f64>), Error> {
     let scenario = a.common.spec(&[("model", a.model.clone())])?.resolve()?;
     let speeds = if a.speed.is_empty() {
         vec![5.0 / 3.6, 10.0 / 3.6, 15.0 / 3.6, 20.0 / 3.6]
@@ -191,11 +211,7 @@ fn range(a: RangeArgs) -> Result<String, Error> {
             })
             .collect::<Result<_, _>>()?
     };
-    let rows = app::range(&scenario, &speeds)?;
-    Ok(match a.format {
-        Format::Json => pretty(&output::control::range_json(&rows)),
-        _ => output::control::range_table(&rows),
-    })
+    Ok((scenario, speeds))
 }
 
 fn robustness(a: RobustnessArgs) -> Result<String, Error> {

@@ -124,6 +124,56 @@ pub fn range_table(rows: &[crate::study::range::Cruise]) -> String {
     s
 }
 
+/// `dicycle control climb --format json`.
+pub fn climb_json(rows: &[crate::study::climb::Climb]) -> Value {
+    json!({
+        "climb": rows,
+        "units": {"speed": "m/s", "steepest": "rad", "current_limit": "rad", "bus_voltage": "rad", "slip": "rad", "lean": "rad", "slope": "rad", "torque": "N*m per wheel", "current": "A per motor", "voltage": "V per motor", "battery_power": "W", "pitch": "rad", "friction_needed": "1"},
+        "version": crate::VERSION,
+    })
+}
+
+/// `dicycle control climb --format table`: one line per speed, then each bound.
+pub fn climb_table(rows: &[crate::study::climb::Climb]) -> String {
+    let deg = |a: Option<f64>| match a {
+        Some(a) => format!("{:.3} deg", a.to_degrees()),
+        None => "none below 90 deg".into(),
+    };
+    let mut s = String::new();
+    for c in rows {
+        let at = &c.at_steepest;
+        s.push_str(&format!(
+            "{:>7.3} m/s ({:>5.1} km/h): ",
+            c.speed,
+            c.speed * 3.6
+        ));
+        match (c.steepest, c.limit) {
+            (Some(a), Some(l)) => s.push_str(&format!(
+                "steepest {:.3} deg ({:.1} %), limited by {}; there {:.4} N*m and {:.4} A per wheel at {:.3} V, {:.2} W, pitch {}, friction needed {}\n",
+                a.to_degrees(),
+                100.0 * a.tan(),
+                l.describe(),
+                at.torque,
+                at.current,
+                at.voltage,
+                at.battery_power,
+                at.pitch.map_or("none".into(), |p| format!("{:.4} deg", p.to_degrees())),
+                at.friction_needed.map_or("none".into(), |f| format!("{f:.4}")),
+            )),
+            (None, Some(l)) => s.push_str(&format!("not held even on the flat: {}\n", l.describe())),
+            _ => s.push_str("no bound below 90 deg\n"),
+        }
+        s.push_str(&format!(
+            "    each bound alone: current limit {}, bus voltage {}, grip {}, lean {}\n",
+            deg(c.current_limit),
+            deg(c.bus_voltage),
+            deg(c.slip),
+            deg(c.lean)
+        ));
+    }
+    s
+}
+
 /// `dicycle control motor-size --format table`.
 pub fn motor_sizing_table(m: &crate::study::motor::MotorSizing) -> String {
     format!(

@@ -12,6 +12,7 @@ pub mod html;
 
 mod real;
 mod runs;
+mod sizing;
 mod sources;
 mod studies;
 

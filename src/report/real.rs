@@ -132,9 +132,11 @@ pub(super) fn real_transporter(out: &Path) -> Result<Section, Error> {
     commands.push(format!(
         "dicycle linearize --model spatial --components {RECOMMENDED} --format json"
     ));
+    let (more, more_commands) = super::sizing::sizing(out)?;
+    commands.extend(more_commands);
     Ok(Section {
         id: "real-transporter".into(),
-        title: "The real transporter: turning, a torque per wheel, the recommended chassis (beyond the report)".into(),
+        title: "The real transporter: turning, a torque per wheel, the recommended chassis, hills and motors (beyond the report)".into(),
         intro: "The seed keeps to forward motion. dicycle's spatial model (docs/model.md) lets the transporter turn: each wheel rolls without slip in 3D, driven by its own hub torque, and an LQR on both torques balances it and follows the rider's handlebar (docs/control.md). Units: m, m/s, rad, rad/s.".into(),
         setup,
         commands,
@@ -146,9 +148,14 @@ pub(super) fn real_transporter(out: &Path) -> Result<Section, Error> {
                 rows,
             ),
             chassis(out)?,
-        ],
+        ]
+        .into_iter()
+        .chain(more)
+        .collect(),
         player,
         notes: vec![
+            "The recommended chassis falls forward in the S1 run where the seed's falls back: its rider stands ahead of the axle at θ = 0, so the same start leans its centre of mass further. Table 5's optimum moves to a start about 0.13 rad more upright, which gives about the same lean of the centre of mass (docs/reproduction.md).".into(),
+            "The climb is limited by the motors' current limit at every speed to 20 km/h, not by the pack or the grip: both chassis weigh the same, so they climb the same hill, each from its own rest pitch. Accelerating uphill takes M a r / 2 more torque a wheel and the LQR's transient more again, so a ride needs margin below the steady bound (docs/motor.md, \"Climbing\").".into(),
             "In a steady turn the centrifugal force acts sideways, so the seed's chassis, upright about its principal axes at rest, does not pitch at all; the recommended one, its rider ahead of the axle, pitches a little (docs/control.md, \"Riding the spatial model\").".into(),
         ],
     })

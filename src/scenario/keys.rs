@@ -284,7 +284,7 @@ pub const KEYS: &[Key] = &[
     force_field!("input.force.slope", ForceRate, "ramp: dF/dt"),
     force_field!("input.force.initial", Force, "ramp: F before t0"),
     named("input.push", Group::Input, "none", "`{ force, t0, duration }`; not on `model = \"multibody\"` yet",
-        "a horizontal push at the rider's centre of mass"),
+        "a push at the rider's centre of mass: horizontal, or on `model = \"spatial\"` along the heading and parallel to the ground, at the centre of mass of everything that pitches"),
     num_with("input.push.force", Group::Input, Dim::Force, FINITE, "the push's force",
         |s| s.input.push.map(|p| p.force), |s, v| push(s).map(|p| p.force = v)),
     num_with("input.push.t0", Group::Input, Dim::Time, range(0.0, true, INF, false, "non-negative and finite, in s"),

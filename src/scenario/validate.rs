@@ -154,7 +154,7 @@ impl Scenario {
     fn check_model_fit(&self) -> Result<(), ScenarioError> {
         self.check_spatial_fit()?;
         if self.model.uses_tree() {
-            if self.input.push.is_some() {
+            if self.input.push.is_some() && self.model != ModelKind::Spatial {
                 return Err(ScenarioError::Field {
                     key: "input.push".into(),
                     msg: format!(

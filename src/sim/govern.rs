@@ -76,7 +76,12 @@ pub fn govern_ride(setup: &mut Setup) {
         s
     };
     let peaks = |speed: f64, lateral: f64| -> Option<(f64, f64)> {
-        let r = with(speed, lateral).run().ok()?;
+        // As for the planar governor: the nominal ride, without the push.
+        let mut nominal = with(speed, lateral);
+        if let Some(run) = nominal.spatial.as_mut() {
+            run.push = None;
+        }
+        let r = nominal.run().ok()?;
         Some((r.max_speed.v, r.closed_loop?.ride?.max_lateral))
     };
     let within = |p: (f64, f64)| p.0 <= limits.speed && p.1 <= limits.lateral;

@@ -173,6 +173,7 @@ impl ValidScenario {
             wheel_lift: self.stop.wheel_lift,
             slip: self.stop.slip,
             control: None,
+            push: self.input.push,
         };
         let mut y = State::<{ spatial::STATES }>::zeros();
         let (s, c) = i.yaw.sin_cos();

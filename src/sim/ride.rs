@@ -17,8 +17,8 @@ use crate::control::ride::RideController;
 use crate::control::sampled::Hold;
 use crate::drive::{MotorDrive, PairState};
 use crate::input::{Affine, Force};
-use crate::model::Channel;
 use crate::model::spatial::{self, CHANNELS, Contact, Forces, STATES, Spatial};
+use crate::model::{Channel, Push};
 use crate::ode::{State, System};
 
 /// The spatial state with a motor drive: the plant's, then the energy drawn and lost.
@@ -56,6 +56,8 @@ pub struct SpatialRun {
     pub slip: bool,
     /// The LQR that balances and steers to the rider's commands (`control.kind = "lqr"`).
     pub control: Option<RideController>,
+    /// `input.push`, at the rider's centre of mass.
+    pub push: Option<Push>,
 }
 
 impl SpatialRun {
@@ -75,6 +77,14 @@ impl SpatialRun {
             c.extend(ctrl.corners());
         }
         c
+    }
+
+    /// The push at `t` \[N\] (its right-hand value at either end).
+    #[inline]
+    pub fn push_at(&self, t: f64) -> f64 {
+        self.push
+            .filter(|p| t >= p.t0 && t < p.t0 + p.duration)
+            .map_or(0.0, |p| p.force)
     }
 
     /// The part of `shared` each wheel gets: half a torque, or the whole voltage.
@@ -221,6 +231,7 @@ impl SpatialRun {
             thrust: thrust.at(t),
             torque,
             q: [0.0; 3],
+            push: self.push_at(t),
         }
     }
 
@@ -283,6 +294,8 @@ pub(super) struct Wheeled<'a, const N: usize> {
     pieces: [Affine; 4],
     /// A digital controller's held commands.
     hold: Option<&'a Hold<'a>>,
+    /// The push on this piece \[N\].
+    push: f64,
 }
 
 impl<'a, const N: usize> Wheeled<'a, N> {
@@ -292,6 +305,7 @@ impl<'a, const N: usize> Wheeled<'a, N> {
             thrust,
             pieces: [Affine::default(); 4],
             hold: None,
+            push: 0.0,
         };
         w.enter_piece(0.0, 0.0);
         w
@@ -318,6 +332,7 @@ impl<const N: usize> System<N> for Wheeled<'_, N> {
             thrust: p[0].at(t),
             torque,
             q: [0.0; 3],
+            push: self.push,
         };
         let d = run.plant.rates_with(&ys, &forces);
         dydt.fixed_rows_mut::<STATES>(0).copy_from(&d);
@@ -330,6 +345,7 @@ impl<const N: usize> System<N> for Wheeled<'_, N> {
     fn enter_piece(&mut self, t_start: f64, t_end: f64) {
         let mid = 0.5 * (t_start + t_end);
         let r = self.run;
+        self.push = r.push_at(mid);
         self.pieces = [
             self.thrust.piece(mid),
             r.shared.piece(mid),

@@ -10,6 +10,7 @@
 
 pub mod axis;
 pub mod classify;
+pub mod climb;
 pub mod control;
 pub mod file;
 pub mod grid;

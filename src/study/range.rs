@@ -9,6 +9,7 @@
 //! `range = SoC · capacity / (P / v)`.
 
 use crate::drive::{Drive, MotorDrive};
+use crate::model::spatial::Spatial;
 use crate::scenario::{ScenarioError, ValidScenario};
 use serde::Serialize;
 
@@ -34,22 +35,10 @@ pub struct Cruise {
     pub range_full: Option<f64>,
 }
 
-/// The range at each of `speeds` \[m/s\].
+/// The range at each of `speeds`.
 pub fn cruise(scenario: &ValidScenario, speeds: &[f64]) -> Result<Vec<Cruise>, ScenarioError> {
-    let plant = scenario.spatial().ok_or_else(|| ScenarioError::Field {
-        key: "model".into(),
-        msg: format!(
-            "the range is computed on model = \"spatial\" (its rolling resistance and drag); this scenario has {}",
-            scenario.model.name()
-        ),
-    })?;
+    let (plant, m) = motor_plant(scenario, "range")?;
     let p = &plant.params;
-    let Drive::Motor(m) = scenario.drive_stage(p.radius)? else {
-        return Err(ScenarioError::Field {
-            key: "drive.kind".into(),
-            msg: "the range needs a battery: set drive.kind = \"motor\"".into(),
-        });
-    };
     let r = &p.resistance;
     if r.rolling == 0.0 && r.drag_area == 0.0 && p.slope == 0.0 {
         return Err(ScenarioError::Field {
@@ -57,28 +46,66 @@ pub fn cruise(scenario: &ValidScenario, speeds: &[f64]) -> Result<Vec<Cruise>, S
             msg: "with no rolling resistance, drag or slope a steady ride takes no energy and the range is unbounded: set ground.rolling_resistance and/or air.drag_area".into(),
         });
     }
-    let mass = plant.total_mass();
-    let climb = 0.5 * mass * p.gravity * p.slope.sin();
     speeds
         .iter()
         .map(|&v| {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(ScenarioError::range(
-                    "--speed",
-                    v,
-                    "positive and finite (0 < value < inf), in m/s or with a unit (15km/h)",
-                ));
-            }
-            let rolling = plant.rolling_force() * (v / crate::model::spatial::ROLLING_FADE).tanh();
-            let drag = 0.5 * r.air_density * r.drag_area * v * v;
-            let torque = p.radius * (rolling + 0.5 * drag + climb);
+            check_speed(v)?;
+            let torque = steady_torque(plant, v);
             Ok(hold(&m, v, p.radius, torque, scenario.drive.battery))
         })
         .collect()
 }
 
+/// The spatial plant and its motors, or an error naming what `what` needs.
+pub(super) fn motor_plant<'a>(
+    scenario: &'a ValidScenario,
+    what: &str,
+) -> Result<(&'a Spatial, MotorDrive), ScenarioError> {
+    let plant = scenario.spatial().ok_or_else(|| ScenarioError::Field {
+        key: "model".into(),
+        msg: format!(
+            "the {what} is computed on model = \"spatial\" (its rolling resistance, drag and slope); this scenario has {}",
+            scenario.model.name()
+        ),
+    })?;
+    let Drive::Motor(m) = scenario.drive_stage(plant.params.radius)? else {
+        return Err(ScenarioError::Field {
+            key: "drive.kind".into(),
+            msg: format!("the {what} needs motors and a battery: set drive.kind = \"motor\""),
+        });
+    };
+    Ok((plant, m))
+}
+
+pub(super) fn check_speed(v: f64) -> Result<(), ScenarioError> {
+    if v > 0.0 && v.is_finite() {
+        return Ok(());
+    }
+    Err(ScenarioError::range(
+        "--speed",
+        v,
+        "positive and finite (0 < value < inf), in m/s or with a unit (15km/h)",
+    ))
+}
+
+/// Each wheel's torque straight and steady at `v` on `plant`'s ground \[N·m\].
+pub(super) fn steady_torque(plant: &Spatial, v: f64) -> f64 {
+    let p = &plant.params;
+    let r = &p.resistance;
+    let rolling = plant.rolling_force() * (v / crate::model::spatial::ROLLING_FADE).tanh();
+    let drag = 0.5 * r.air_density * r.drag_area * v * v;
+    let climb = 0.5 * plant.total_mass() * p.gravity * p.slope.sin();
+    p.radius * (rolling + 0.5 * drag + climb)
+}
+
 /// The motors holding `torque` per wheel at `v`.
-fn hold(m: &MotorDrive, v: f64, radius: f64, torque: f64, b: crate::drive::Battery) -> Cruise {
+pub(super) fn hold(
+    m: &MotorDrive,
+    v: f64,
+    radius: f64,
+    torque: f64,
+    b: crate::drive::Battery,
+) -> Cruise {
     let mo = &m.motor;
     let omega = v / radius;
     let current = (torque + mo.friction * omega) / (mo.gear_ratio * mo.torque_constant);

@@ -106,3 +106,15 @@ pub fn quad(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
     let whole = (b - a) / 6.0 * (fs[0] + 4.0 * fs[1] + fs[2]);
     go(f, Piece { a, b, f: fs, whole }, tol, 50)
 }
+
+/// A scenario file (or the defaults) with `key = value` overrides, validated.
+pub fn scenario_with(
+    file: Option<&str>,
+    sets: &[(&str, &str)],
+) -> dicycle::scenario::ValidScenario {
+    let sets: Vec<_> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    dicycle::scenario::Scenario::resolve(file.map(std::path::Path::new), &sets).unwrap()
+}

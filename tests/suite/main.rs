@@ -4,6 +4,7 @@
 mod animate;
 mod app;
 mod cli;
+mod climb;
 mod common;
 mod control;
 mod digital;
@@ -40,6 +41,7 @@ mod robust_control;
 mod rows;
 mod spatial_model;
 mod spatial_motor;
+mod spatial_push;
 mod spatial_ride;
 mod spatial_run;
 mod spatial_slope;

@@ -56,9 +56,11 @@ impl Spatial {
     /// has under `forces` (from [`Spatial::accel`]).
     pub fn contact(&self, y: &State<STATES>, udot: &[f64; 3], forces: &Forces) -> Contact {
         let g = self.gravity(y[super::YAW]);
-        let mut r = V3::new(-forces.thrust, 0.0, 0.0);
-        let mut m = V3::zeros();
         let bodies = self.bodies(y);
+        // The push is not the ground's either.
+        let push = V3::new(forces.push, 0.0, 0.0);
+        let mut r = V3::new(-forces.thrust, 0.0, 0.0) - push;
+        let mut m = -bodies.list[0].rho.cross(&push);
         // The drag is not the ground's; the rolling couples are, about the axle.
         let mut couple = 0.0;
         if self.resists {

@@ -258,6 +258,12 @@ impl Spatial {
         if self.resists {
             f += self.resisting(y, bodies).q;
         }
+        if forces.push != 0.0 {
+            let c = &bodies.list[0];
+            for k in 0..3 {
+                f[k] += forces.push * c.v[k].x;
+            }
+        }
         f[0] += forces.thrust + (tl + tr) / r + forces.q[0];
         f[1] += -self.sigma * (tl + tr) + forces.q[1];
         f[2] += d / r * (tr - tl) + forces.q[2];

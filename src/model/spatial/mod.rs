@@ -115,6 +115,9 @@ pub struct Forces {
     pub torque: [f64; 2],
     /// Generalised forces on (x, θ, ψ) [N, N·m, N·m] beyond those.
     pub q: [f64; 3],
+    /// A push along the heading, parallel to the ground, at the chassis's (the rider's)
+    /// centre of mass \[N\] (`input.push`).
+    pub push: f64,
 }
 
 /// The spatial plant.
@@ -302,6 +305,7 @@ impl Plant<STATES> for Spatial {
             thrust: e.thrust,
             torque: [0.0; 2],
             q: [e.q[0], e.q[1], 0.0],
+            push: 0.0,
         };
         self.rates_with(y, &forces)
     }
