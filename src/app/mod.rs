@@ -17,6 +17,7 @@
 //! ```
 
 mod control;
+pub mod fmu;
 mod linearize;
 mod simulate;
 mod study;

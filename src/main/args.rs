@@ -88,6 +88,12 @@ pub enum Command {
         after_help = "Examples:\n  dicycle linearize --beta 5deg\n  dicycle linearize --set vehicle.user_mass=80 --format json\n  dicycle linearize --scenario scenarios/motor-ride.toml --numeric\n  dicycle linearize --scenario scenarios/cruise-limit.toml --margins --bode out/bode.svg"
     )]
     Linearize(LinearizeArgs),
+    /// Write the model as an FMU (FMI 2.0 or 3.0, Model Exchange and Co-Simulation) for
+    /// Simulink, OpenModelica, SimulationX or any FMI importer (docs/fmu.md).
+    #[command(
+        after_help = "Examples:\n  cargo build --release -p dicycle-fmu   # the FMU's binary, once\n  dicycle export-fmu --model nonlinear --out out/dicycle_nonlinear.fmu\n  dicycle export-fmu --model multibody --components models/analytic-equivalent.toml --fmi 3 --out out/mb.fmu"
+    )]
+    ExportFmu(ExportFmuArgs),
     /// Every scenario key (--set, study axes): its unit, default, allowed values and meaning.
     Keys {
         /// The markdown table of docs/scenarios.md.
@@ -255,6 +261,27 @@ pub struct InspectArgs {
 pub enum InspectModel {
     Multibody,
     Spatial,
+}
+
+#[derive(clap::Args)]
+pub struct ExportFmuArgs {
+    /// linear | nonlinear | multibody.
+    #[arg(long)]
+    pub model: String,
+    /// Component file for --model multibody [default: models/seed-transporter.toml, built in].
+    #[arg(long, value_name = "FILE.toml")]
+    pub components: Option<PathBuf>,
+    /// The FMI version: 2 (2.0, what Simulink, OpenModelica and SimulationX import most
+    /// widely) or 3 (3.0).
+    #[arg(long, default_value = "2")]
+    pub fmi: String,
+    /// The .fmu file to write.
+    #[arg(long, value_name = "FILE.fmu")]
+    pub out: PathBuf,
+    /// The compiled FMU binary (`cargo build --release -p dicycle-fmu`) [default:
+    /// libdicycle_fmu.so next to this executable].
+    #[arg(long, value_name = "FILE.so")]
+    pub binary: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 
 pub mod animate;
 pub mod control;
+pub mod fmu;
 pub mod linearize;
 pub use linearize::{linearize_json, linearize_table};
 mod trajectory;

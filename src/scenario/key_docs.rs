@@ -40,8 +40,9 @@ pub fn text_table() -> String {
     s
 }
 
-/// Markdown to terminal text: no backticks, links as their text.
-fn plain(md: &str) -> String {
+/// Markdown to plain text (a terminal, an FMU's descriptions): no backticks, links as
+/// their text.
+pub fn plain(md: &str) -> String {
     let mut out = String::with_capacity(md.len());
     let mut rest = md;
     while let Some(i) = rest.find("](")

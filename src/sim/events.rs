@@ -4,6 +4,7 @@
 
 use super::powered::command;
 use super::ride::SpatialRun;
+use super::step::fall_margins;
 use super::{Setup, StopRule};
 use crate::control::closed_loop::Controller;
 use crate::control::sampled::Hold;
@@ -149,18 +150,12 @@ impl<const N: usize> Events<N> for RunEvents<'_, N> {
     #[inline]
     fn value(&self, i: usize, t: f64, y: &State<N>, dydt: &State<N>) -> f64 {
         // The three every run has sit at fixed indices, so the hot path needs no lookup.
-        match (i, self.handlebar) {
-            (0 | 1, Some(m)) => {
-                let lean = m.handlebar_angle(y[self.roles.x], y[self.roles.theta]);
-                if i == 0 {
-                    lean - FRAC_PI_2
-                } else {
-                    lean + FRAC_PI_2
-                }
+        match i {
+            0 | 1 => {
+                let (x, theta) = (y[self.roles.x], y[self.roles.theta]);
+                fall_margins(self.handlebar, self.offset, x, theta)[i]
             }
-            (0, None) => y[self.roles.theta] + self.offset - FRAC_PI_2,
-            (1, None) => y[self.roles.theta] + self.offset + FRAC_PI_2,
-            (2, _) => dydt[self.roles.xdot],
+            2 => dydt[self.roles.xdot],
             _ => self.extra(i, t, y, dydt),
         }
     }

@@ -19,6 +19,7 @@ mod powered;
 pub mod ride;
 mod ride_watch;
 mod solve;
+mod step;
 
 pub use crate::scenario::{Method, StopRule};
 pub use driven::Driven;
