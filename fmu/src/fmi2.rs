@@ -472,3 +472,79 @@ pub(crate) fn running(c: &Component) -> Result<(), String> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dicycle::app::fmu::describe;
+    use dicycle::output::fmu::{resources, token};
+
+    /// A resources/ folder of the nonlinear FMU and its token.
+    fn unpacked(tag: &str) -> (std::path::PathBuf, std::ffi::CString) {
+        let dir = std::env::temp_dir().join(format!("dicycle-fmu-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fmu = describe("nonlinear", None).unwrap();
+        for (name, text) in resources(&fmu) {
+            std::fs::write(dir.join(name), text).unwrap();
+        }
+        (dir, std::ffi::CString::new(token(&fmu, Fmi::Two)).unwrap())
+    }
+
+    fn callbacks() -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        }
+    }
+
+    #[test]
+    fn null_pointers_and_wrong_tokens_are_errors_not_crashes() {
+        let null = std::ptr::null_mut();
+        unsafe {
+            assert_eq!(
+                fmi2GetReal(null, std::ptr::null(), 1, std::ptr::null_mut()),
+                3
+            );
+            assert_eq!(fmi2DoStep(null, 0.0, 0.1, 1), 3);
+            fmi2FreeInstance(null);
+            let (dir, guid) = unpacked("null");
+            let uri = std::ffi::CString::new(format!("file://{}", dir.display())).unwrap();
+            let f = callbacks();
+            let c = fmi2Instantiate(
+                c"i".as_ptr(),
+                1,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+            );
+            assert!(c.is_null(), "no callbacks");
+            let c = fmi2Instantiate(c"i".as_ptr(), 1, c"{0}".as_ptr(), uri.as_ptr(), &f, 0, 0);
+            assert!(c.is_null(), "a wrong token");
+            let c = fmi2Instantiate(c"i".as_ptr(), 7, guid.as_ptr(), uri.as_ptr(), &f, 0, 0);
+            assert!(c.is_null(), "an unknown fmuType");
+            let c = fmi2Instantiate(c"i".as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &f, 0, 1);
+            assert!(!c.is_null());
+            // A null array, a step before initialisation, an unknown value reference.
+            assert_eq!(fmi2SetReal(c, std::ptr::null(), 1, std::ptr::null()), 3);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), 3);
+            let (vr, v) = ([10_000u32], [1.0]);
+            assert_eq!(fmi2SetReal(c, vr.as_ptr(), 1, v.as_ptr()), 3);
+            assert_eq!(fmi2ExitInitializationMode(c), 0);
+            // A Model Exchange call on a Co-Simulation instance.
+            let mut d = [0.0; 4];
+            assert_eq!(fmi2GetDerivatives(c, d.as_mut_ptr(), 4), 3);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), 0);
+            // Still usable after the errors: the default β = 5° tips the upright rider.
+            let (vr, mut out) = ([2u32], [f64::NAN]);
+            assert_eq!(fmi2GetReal(c, vr.as_ptr(), 1, out.as_mut_ptr()), 0);
+            assert!(out[0].is_finite() && out[0] != 0.0, "theta = {}", out[0]);
+            fmi2FreeInstance(c);
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+}

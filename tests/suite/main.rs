@@ -12,6 +12,7 @@ mod drive_run;
 mod energy;
 mod events;
 mod exact_solution;
+mod fmu;
 mod fuzz;
 mod golden;
 mod input;
