@@ -2,8 +2,9 @@
 //! Types as fmi2TypesPlatform.h defines them for "default": fmi2Boolean is an int.
 #![allow(non_snake_case, non_camel_case_types, clippy::missing_safety_doc)]
 
+use crate::ops;
 use crate::{Component, Interface, Status, slice, slice_mut, text, with};
-use dicycle::app::fmu::{Phase, Type};
+use dicycle::app::fmu::Type;
 use dicycle::output::fmu::Fmi;
 use std::ffi::{c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -173,12 +174,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     _n: usize,
     _categories: *const *const c_char,
 ) -> fmi2Status {
-    unsafe {
-        run(c, |c| {
-            c.logging = loggingOn != 0;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { run(c, |c| ops::set_logging(c, loggingOn != 0)) }
 }
 
 /// # Safety
@@ -192,15 +188,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stopTimeDefined: fmi2Boolean,
     _stopTime: f64,
 ) -> fmi2Status {
-    unsafe {
-        run(c, |c| {
-            if !startTime.is_finite() {
-                return Err(format!("startTime = {startTime}: must be finite"));
-            }
-            c.inst.set_time(startTime);
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { run(c, |c| ops::set_time(c, startTime)) }
 }
 
 /// # Safety
@@ -214,14 +202,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
 /// As FMI 2.0 defines it.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        run(c, |c| {
-            c.inst.initialize().map_err(|e| e.to_string())?;
-            // Model Exchange continues in event mode (FMI 2.0, section 3.2.3).
-            c.in_event_mode = c.interface == Interface::ModelExchange;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { run(c, ops::exit_initialization) }
 }
 
 /// # Safety
@@ -235,13 +216,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
 /// As FMI 2.0 defines it.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        run(c, |c| {
-            c.inst.reset();
-            c.in_event_mode = false;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { run(c, ops::reset) }
 }
 
 /// Gets `n` values of type `ty` into `out` through `conv`.
@@ -462,16 +437,6 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 
 // Model Exchange and Co-Simulation proper: fmi2me.rs.
 pub use crate::fmi2me::*;
-
-/// Whether the instance is past initialisation: most calls need it.
-pub(crate) fn running(c: &Component) -> Result<(), String> {
-    match c.inst.phase() {
-        Phase::Running => Ok(()),
-        Phase::Setup => {
-            Err("the instance is not initialised yet (fmi2ExitInitializationMode)".into())
-        }
-    }
-}
 
 #[cfg(test)]
 mod tests {

@@ -11,6 +11,9 @@
 
 pub mod fmi2;
 mod fmi2me;
+pub mod fmi3;
+mod fmi3me;
+mod ops;
 
 use dicycle::app::fmu::{Fmu, Instance};
 use dicycle::output::fmu::{Fmi, token};

@@ -18,9 +18,10 @@ from fmpy.validation import validate_fmu
 ROOT = Path(__file__).resolve().parents[2]
 DICYCLE = os.environ.get("DICYCLE", str(ROOT / "target" / "release" / "dicycle"))
 MODELS = ["linear", "nonlinear", "multibody"]
-VERSIONS = ["2"]
+VERSIONS = ["2", "3"]
 
-# The README's S1 run (nonlinear) and the seed's Fig. 8 run (linear).
+# The README's S1 run (nonlinear), the seed's Fig. 8 run (linear) and its SimulationX
+# run of Fig. 11 (multibody, the built-in seed transporter).
 RUNS = {
     "s1": dict(
         model="nonlinear",
@@ -31,6 +32,11 @@ RUNS = {
         model="linear",
         flags=["--force", "82", "--beta", "5deg"],
         start={"input.force": 82.0, "input.beta": np.radians(5.0)},
+    ),
+    "multibody-fig11": dict(
+        model="multibody",
+        flags=["--force", "82", "--beta", "5deg", "--theta0", "15deg", "--stop", "handlebar"],
+        start={"input.force": 82.0, "input.beta": np.radians(5.0), "theta": np.radians(15.0), "stop.rule": 2},
     ),
 }
 
