@@ -11,6 +11,7 @@ fn sweeps(c: &mut Criterion) {
         out: None,
         resume: false,
         progress: None,
+        keep_rows: false,
     };
     for (name, model, rtol, atol) in [
         ("rtol1e-6", "nonlinear", "1e-6", "1e-9"),

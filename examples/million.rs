@@ -46,6 +46,7 @@ fn main() {
             out: Some(&out),
             resume: false,
             progress: Some(&tell),
+            keep_rows: false,
         },
     )
     .expect("sweep runs");

@@ -24,6 +24,7 @@ fn main() {
         out: None,
         resume: false,
         progress: None,
+        keep_rows: false,
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;

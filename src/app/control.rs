@@ -4,7 +4,7 @@
 use super::{Error, ScenarioSpec};
 use crate::control::lqr::Lqr;
 use crate::model::linear::StateSpace;
-use crate::scenario::{Scenario, ValidScenario};
+use crate::scenario::ValidScenario;
 use crate::study::control::{self as cs, PushLimits, Robustness, Sample};
 
 /// What push-limit adds to the controlled cruise: a 200 N push for 0.2 s at t = 5 s,
@@ -22,12 +22,12 @@ pub fn control_scenario(
     defaults: &[(&str, &str)],
 ) -> Result<ValidScenario, Error> {
     let pair = |(k, v): &(&str, &str)| (k.to_string(), v.to_string());
-    let mut sets: Vec<(String, String)> = match spec.file {
-        Some(_) => vec![],
-        None => cs::CRUISE.iter().chain(defaults).map(pair).collect(),
+    let mut sets: Vec<(String, String)> = match spec.has_source() {
+        true => vec![],
+        false => cs::CRUISE.iter().chain(defaults).map(pair).collect(),
     };
     sets.extend(spec.sets.iter().cloned());
-    Scenario::resolve(spec.file.as_deref(), &sets)
+    spec.resolve_with(&sets)
 }
 
 /// An LQR design: the weights, the linear model it was designed on and the gains.

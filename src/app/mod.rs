@@ -17,6 +17,7 @@
 //! ```
 
 mod control;
+mod ensemble;
 mod linearize;
 mod simulate;
 mod study;
@@ -26,6 +27,7 @@ pub use control::{
     Design, PUSH_DEFAULTS, RobustnessRequest, control_scenario, design, push_limits, range,
     robustness, size_motor,
 };
+pub use ensemble::{Ensemble, OnError, ensemble};
 pub use linearize::{
     BodeCurve, LoopMargins, MarginsOutcome, NumericLinearized, bode, bode_band, linearize_numeric,
     margins,
@@ -34,7 +36,8 @@ pub use simulate::{
     Inspect, Inspected, Simulate, Simulated, inspect, linearize, linearize_spatial, simulate,
 };
 pub use study::{
-    Optimize, Optimized, Sweep, Swept, bundled_scenario, bundled_study, load_study, optimize, sweep,
+    Optimize, Optimized, Sweep, Swept, TableColumn, bundled_scenario, bundled_study, load_study,
+    optimize, study_from_text, sweep, variants_table,
 };
 
 use crate::scenario::{Scenario, ValidScenario, split_assignment};
@@ -45,6 +48,9 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, Default)]
 pub struct ScenarioSpec {
     pub file: Option<PathBuf>,
+    /// Scenario TOML text in place of a file (what a Python dict becomes); paths in it
+    /// are relative to the working directory.
+    pub text: Option<String>,
     pub sets: Vec<(String, String)>,
 }
 
@@ -57,7 +63,20 @@ impl ScenarioSpec {
     /// The scenario file `path` instead of the defaults.
     pub fn file(mut self, path: impl Into<PathBuf>) -> Self {
         self.file = Some(path.into());
+        self.text = None;
         self
+    }
+
+    /// The scenario TOML `text` instead of the defaults (or a file).
+    pub fn text(mut self, text: impl Into<String>) -> Self {
+        self.text = Some(text.into());
+        self.file = None;
+        self
+    }
+
+    /// Whether a file or a text gives the scenario (else the defaults).
+    pub fn has_source(&self) -> bool {
+        self.file.is_some() || self.text.is_some()
     }
 
     /// One more override, `key = value` (a value with a unit: `"5deg"`, `"20 km/h"`).
@@ -74,7 +93,15 @@ impl ScenarioSpec {
 
     /// The scenario, parsed and validated.
     pub fn resolve(&self) -> Result<ValidScenario, Error> {
-        Scenario::resolve(self.file.as_deref(), &self.sets)
+        self.resolve_with(&self.sets)
+    }
+
+    /// The file or text of this request with `sets` in place of its own.
+    pub fn resolve_with(&self, sets: &[(String, String)]) -> Result<ValidScenario, Error> {
+        match &self.text {
+            Some(t) => Scenario::resolve_text(t, "scenario", std::path::Path::new("."), sets),
+            None => Scenario::resolve(self.file.as_deref(), sets),
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 use super::{Error, assignments};
 use crate::bundled;
 use crate::scenario::{Scenario, ValidScenario};
-use crate::study::{Study, classify, optimize, sweep};
+use crate::study::{Columns, Outcome, Study, classify, optimize, sweep};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -12,6 +12,13 @@ use std::time::{Duration, Instant};
 /// A study file with `KEY=VALUE` overrides (study keys, axes or base-scenario keys).
 pub fn load_study(path: &Path, sets: &[String]) -> Result<Study, Error> {
     Study::load(path, &assignments(sets)?)
+}
+
+/// Study TOML `text` (what a Python dict becomes), named `name` in errors, with
+/// `KEY=VALUE` overrides as for [`load_study`]; a `scenario_file` in it is relative to
+/// the working directory.
+pub fn study_from_text(text: &str, name: &str, sets: &[String]) -> Result<Study, Error> {
+    Study::parse(text, name, Path::new("."), &assignments(sets)?)
 }
 
 fn bundled_file(path: &str) -> Result<bundled::Bundled, Error> {
@@ -39,6 +46,8 @@ pub struct Sweep<'a> {
     pub resume: bool,
     /// Told after each block of rows: a front-end draws its progress with it.
     pub progress: Option<&'a dyn Fn(crate::study::Progress<'_>)>,
+    /// Keep every round's rows in memory, for [`variants_table`].
+    pub keep_rows: bool,
 }
 
 /// A finished sweep: the summary (counts, best, boundaries, rounds), the unit of every
@@ -56,7 +65,7 @@ pub struct Swept {
 /// use dicycle::app;
 ///
 /// let study = app::bundled_study("studies/table4.toml")?;
-/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None };
+/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None, keep_rows: false };
 /// let swept = app::sweep(req)?;
 /// // F from 30 to 100 N in 0.5 N steps (seed Table 4).
 /// assert_eq!(swept.summary.counts().variants, 141);
@@ -74,6 +83,7 @@ pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
         out: req.out.as_deref(),
         resume: req.resume,
         progress: req.progress,
+        keep_rows: req.keep_rows,
     };
     let summary = sweep::sweep(req.study, &opts)?;
     let elapsed = started.elapsed();
@@ -121,4 +131,56 @@ pub fn optimize(req: Optimize<'_>) -> Result<Optimized, Error> {
         units,
         objective,
     })
+}
+
+/// One column of [`variants_table`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum TableColumn {
+    /// Numbers in SI; NaN where the variant did not run.
+    Num(Vec<f64>),
+    /// Names (the model, `end.reason`, `class`, `error`): empty where there is none.
+    Text(Vec<String>),
+    Bool(Vec<bool>),
+}
+
+/// The rows a round kept ([`Sweep::keep_rows`]) as columns, named and ordered as in its
+/// variants.csv: the varied keys, `end.reason`, the outputs, `feasible`, `class` (when
+/// classifying) and `error`.
+pub fn variants_table(round: &sweep::Round) -> Vec<(String, TableColumn)> {
+    let cols = Columns::of(&round.study);
+    let rows = &round.rows;
+    let text =
+        |f: &dyn Fn(&crate::study::Row) -> String| TableColumn::Text(rows.iter().map(f).collect());
+    let mut out = Vec::new();
+    for (a, (key, model)) in cols.axes.iter().enumerate() {
+        let col = match model {
+            true => text(&|r| r.values[a].text()),
+            false => TableColumn::Num(
+                rows.iter()
+                    .map(|r| r.values[a].num().unwrap_or(f64::NAN))
+                    .collect(),
+            ),
+        };
+        out.push((key.clone(), col));
+    }
+    let reason = text(&|r| r.ran().map_or("", |x| x.reason.name()).to_string());
+    out.push(("end.reason".into(), reason));
+    for (i, m) in cols.metrics.iter().enumerate() {
+        let v = rows
+            .iter()
+            .map(|r| r.ran().map_or(f64::NAN, |x| x.metrics[i]));
+        out.push((m.path().into(), TableColumn::Num(v.collect())));
+    }
+    let feasible = rows.iter().map(|r| r.feasible()).collect();
+    out.push(("feasible".into(), TableColumn::Bool(feasible)));
+    if cols.classify {
+        let class = |r: &crate::study::Row| r.ran().and_then(|x| x.class).map_or("", |c| c.name());
+        out.push(("class".into(), text(&|r| class(r).to_string())));
+    }
+    let error = text(&|r| match &r.outcome {
+        Outcome::Failed(e) => e.clone(),
+        Outcome::Ran(_) => String::new(),
+    });
+    out.push(("error".into(), error));
+    out
 }

@@ -343,6 +343,7 @@ impl ScenarioArgs {
                 .chain(std::iter::once(&beta))
                 .filter_map(|(k, v)| v.as_ref().map(|v| (k.to_string(), v.clone())))
                 .collect(),
+            text: None,
         };
         for s in &self.sets {
             spec = spec.assign(s)?;

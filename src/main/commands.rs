@@ -105,6 +105,7 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         out: a.out.clone(),
         resume: a.resume,
         progress: std::io::stderr().is_terminal().then_some(&tell as _),
+        keep_rows: false,
     })?;
     let json = output::sweep_json(&swept);
     for w in &swept.warnings {

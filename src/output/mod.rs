@@ -19,7 +19,9 @@ pub mod simulation;
 pub mod spatial;
 
 pub use crate::units::fmt_num;
-pub use trajectory::{trajectory_csv, trajectory_header, write_trajectory};
+pub use trajectory::{
+    TrajectoryColumn, trajectory_columns, trajectory_csv, trajectory_header, write_trajectory,
+};
 
 /// A one-line description of what a run simulates, for plot and player titles.
 pub fn run_title(scenario: &Scenario) -> String {

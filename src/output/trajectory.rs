@@ -44,32 +44,80 @@ pub fn trajectory_csv(run: &Run, samples: &[Sample]) -> String {
     String::from_utf8(s).expect("ASCII")
 }
 
+/// What a trajectory's columns are: the hub drive's command unit, and whether it has
+/// wheel columns.
+fn layout(run: &Run, samples: &[Sample]) -> (Option<&'static str>, bool) {
+    let hub = run.drive.map(|d| d.command_unit);
+    (hub, samples.first().is_some_and(|s| s.wheels.is_some()))
+}
+
+/// One sample's values, in the order of [`trajectory_header`], appended to `row`.
+fn sample_values(p: &Sample, hub: Option<&str>, row: &mut Vec<f64>) {
+    row.push(p.t);
+    row.extend(p.y.iter().copied());
+    row.push(p.force);
+    if let Some(d) = p.drive {
+        row.extend(drive_columns(hub.unwrap_or("")).map(|c| (c.value)(&d)));
+    }
+    if let Some(ws) = p.wheels {
+        row.extend(wheel_columns(hub == Some("V")).map(|c| (c.value)(&ws)));
+    }
+}
+
 /// [`trajectory_csv`], streamed to `w` row by row.
 pub fn write_trajectory(
     w: &mut impl std::io::Write,
     run: &Run,
     samples: &[Sample],
 ) -> std::io::Result<()> {
-    let hub = run.drive.map(|d| d.command_unit);
-    let wheels = samples.first().is_some_and(|s| s.wheels.is_some());
+    let (hub, wheels) = layout(run, samples);
     writeln!(w, "{}", trajectory_header(run.channels, hub, wheels))?;
+    let mut row = Vec::new();
     for p in samples {
-        write!(w, "{}", p.t)?;
-        for v in p.y.iter() {
-            write!(w, ",{v}")?;
-        }
-        write!(w, ",{}", p.force)?;
-        if let Some(d) = p.drive {
-            for c in drive_columns(hub.unwrap_or("")) {
-                write!(w, ",{}", (c.value)(&d))?;
-            }
-        }
-        if let Some(ws) = p.wheels {
-            for c in wheel_columns(hub == Some("V")) {
-                write!(w, ",{}", (c.value)(&ws))?;
-            }
+        row.clear();
+        sample_values(p, hub, &mut row);
+        let mut sep = "";
+        for v in &row {
+            write!(w, "{sep}{v}")?;
+            sep = ",";
         }
         writeln!(w)?;
     }
     Ok(())
+}
+
+/// One column of a trajectory, in memory: its name and unit as trajectory.csv heads it
+/// (`theta [rad]`) and every sample's value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryColumn {
+    pub name: String,
+    pub unit: String,
+    pub values: Vec<f64>,
+}
+
+/// The trajectory as columns: the same names, units and numbers as
+/// [`trajectory_csv`] (for the Python package's arrays).
+pub fn trajectory_columns(run: &Run, samples: &[Sample]) -> Vec<TrajectoryColumn> {
+    let (hub, wheels) = layout(run, samples);
+    let header = trajectory_header(run.channels, hub, wheels);
+    let mut cols: Vec<TrajectoryColumn> = header
+        .split(',')
+        .map(|h| {
+            let (name, unit) = h.split_once(" [").unwrap_or((h, "]"));
+            TrajectoryColumn {
+                name: name.into(),
+                unit: unit.trim_end_matches(']').into(),
+                values: Vec::with_capacity(samples.len()),
+            }
+        })
+        .collect();
+    let mut row = Vec::with_capacity(cols.len());
+    for p in samples {
+        row.clear();
+        sample_values(p, hub, &mut row);
+        cols.iter_mut()
+            .zip(&row)
+            .for_each(|(c, &v)| c.values.push(v));
+    }
+    cols
 }

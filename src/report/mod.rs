@@ -166,6 +166,7 @@ fn run_sweep(out: &Path, path: &str) -> Result<(Study, Json, Csv, Vec<String>), 
         out: Some(dir.clone()),
         resume: false,
         progress: None,
+        keep_rows: false,
     })?;
     let json = format!("{:#}\n", swept.summary.to_json());
     output::files::write_file(&dir.join("summary.json"), json.as_bytes())

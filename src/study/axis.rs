@@ -297,12 +297,10 @@ fn range_values(
     Ok((vals, spec))
 }
 
-/// One `[vary]` entry.
-pub fn parse_axis(key: &str, v: toml::Value) -> Result<Axis, StudyError> {
-    if key == "model" {
-        return model_axis(key, v);
-    }
-    let param = Param::from_key(key).ok_or_else(|| {
+/// The numeric key `key` of a study axis (or an ensemble's column); bad input names the
+/// keys there are.
+pub fn param_of(key: &str) -> Result<Param, StudyError> {
+    Param::from_key(key).ok_or_else(|| {
         bad(
             key,
             format!(
@@ -310,7 +308,15 @@ pub fn parse_axis(key: &str, v: toml::Value) -> Result<Axis, StudyError> {
                 Param::keys().collect::<Vec<_>>().join(", ")
             ),
         )
-    })?;
+    })
+}
+
+/// One `[vary]` entry.
+pub fn parse_axis(key: &str, v: toml::Value) -> Result<Axis, StudyError> {
+    if key == "model" {
+        return model_axis(key, v);
+    }
+    let param = param_of(key)?;
     let dim = param.dim();
     let (values, range) = match v {
         toml::Value::Array(list) => {

@@ -28,6 +28,11 @@ impl Metric {
         Metric::all().find(|m| m.path() == path)
     }
 
+    /// [`Metric::from_path`], with a message naming the outputs there are.
+    pub fn parse(path: &str) -> Result<Metric, String> {
+        Metric::from_path(path).ok_or_else(|| unknown(path))
+    }
+
     pub fn all() -> impl Iterator<Item = Metric> {
         (0..CHANNELS.len())
             .filter(|&i| CHANNELS[i].study)
@@ -92,7 +97,7 @@ impl Constraint {
                 format!("{text:?}: expected `output <= value`, such as \"max_speed.v <= 20 km/h\"")
             })?;
         let path = text[..i].trim();
-        let metric = Metric::from_path(path).ok_or_else(|| unknown(path))?;
+        let metric = Metric::parse(path)?;
         let bound = units::parse(text[i + op.len()..].trim(), metric.dim())
             .map_err(|e| format!("{text:?}: {e}"))?;
         if !bound.is_finite() {
@@ -134,7 +139,7 @@ impl Objective {
             _ => return Err(format!("{text:?}: the sense must be maximize or minimize")),
         };
         let path = path.trim();
-        let metric = Metric::from_path(path).ok_or_else(|| unknown(path))?;
+        let metric = Metric::parse(path)?;
         Ok(Objective { metric, maximize })
     }
 

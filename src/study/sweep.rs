@@ -37,6 +37,9 @@ pub struct Options<'a> {
     pub resume: bool,
     /// Told after each block of rows; a front-end draws its progress bar with it.
     pub progress: Option<&'a dyn Fn(Progress<'_>)>,
+    /// Keep every round's rows in memory ([`Round::rows`]): for a front-end that hands
+    /// them on as a table (the Python package) rather than reading variants.csv.
+    pub keep_rows: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
@@ -64,6 +67,8 @@ pub struct Round {
     pub best: Option<Best>,
     /// Consecutive variants whose indicators differ (single-axis studies).
     transitions: Vec<(f64, f64, Indicator)>,
+    /// Every row of the round, in order, with [`Options::keep_rows`] (else empty).
+    pub rows: Vec<Row>,
 }
 
 #[derive(Debug, Clone)]
@@ -291,6 +296,10 @@ fn run_round(
     if let Some(p) = progress.as_mut() {
         sinks.push(p);
     }
+    let mut kept = MemorySink::default();
+    if opts.keep_rows {
+        sinks.push(&mut kept);
+    }
     stream(study, start, &mut sinks)?;
     Ok(Round {
         study: study.clone(),
@@ -298,6 +307,7 @@ fn run_round(
         counts: tally.counts,
         best: tally.best,
         transitions: tally.transitions,
+        rows: kept.0,
     })
 }
 

@@ -10,6 +10,7 @@ mod digital;
 mod drive;
 mod drive_run;
 mod energy;
+mod ensemble;
 mod events;
 mod exact_solution;
 mod fuzz;

@@ -72,6 +72,7 @@ fn beats_a_fine_grid_along_the_speed_limit_next_to_the_ridge() {
         out: None,
         resume: false,
         progress: None,
+        keep_rows: false,
     };
     let grid = sweep::sweep(&fine, &opts).unwrap().to_json();
     let (best, grid_best) = (

@@ -72,10 +72,13 @@ fn the_memory_sink_sees_what_variants_csv_holds() {
         out: Some(&dir),
         resume: false,
         progress: None,
+        keep_rows: true,
     };
     let summary = sweep::sweep(&s, &opts).unwrap();
     let mut mem = MemorySink::default();
     sweep::stream(&s, 0, &mut [&mut mem]).unwrap();
+    // keep_rows: the round holds the same rows (what the Python package hands on).
+    assert_eq!(summary.rounds[0].rows, mem.0);
     let cols = Columns::of(&s);
     assert_same(
         &read_rows(&dir.join("variants.csv"), &cols).unwrap(),

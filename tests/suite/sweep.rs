@@ -42,6 +42,7 @@ fn table5_iteration1_matches_the_reference() {
             out: Some(&dir),
             resume: false,
             progress: None,
+            keep_rows: false,
         },
     )
     .unwrap();
@@ -280,6 +281,7 @@ fn table4_boundaries_are_the_physical_ones() {
             out: None,
             resume: false,
             progress: None,
+            keep_rows: false,
         },
     )
     .unwrap();
