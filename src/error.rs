@@ -157,6 +157,12 @@ impl Error {
         }
     }
 
+    /// The message as every front-end shows it (`error: ` and this, in the CLI): on
+    /// one line, at most 1,000 characters ([`one_line`]).
+    pub fn one_line(&self) -> String {
+        one_line(&self.to_string())
+    }
+
     /// The same error with `prefix: ` before what was being done (the file a run came
     /// from); errors without a context are returned unchanged.
     pub fn within(self, prefix: &str) -> Self {
@@ -210,6 +216,25 @@ fn short_number(v: f64) -> String {
     } else {
         format!("{v}")
     }
+}
+
+/// Messages are one line of at most 1,000 characters: control characters that a value
+/// brought in are shown escaped, and a huge echoed value is cut.
+pub fn one_line(msg: &str) -> String {
+    let mut s = String::with_capacity(msg.len().min(1100));
+    for c in msg.chars() {
+        if s.len() >= 1000 {
+            s.push_str("...");
+            break;
+        }
+        match c {
+            '\n' => s.push_str("\\n"),
+            '\r' => s.push_str("\\r"),
+            c if c.is_control() && c != '\t' => s.extend(c.escape_unicode()),
+            c => s.push(c),
+        }
+    }
+    s
 }
 
 #[cfg(test)]

@@ -32,7 +32,7 @@ fn main() -> ExitCode {
     match commands::run(cli) {
         Ok(text) => emit(&text),
         Err(e) => {
-            note(&format!("error: {}", one_line(&e.to_string())));
+            note(&format!("error: {}", e.one_line()));
             ExitCode::from(e.kind().exit_code())
         }
     }
@@ -51,23 +51,4 @@ fn emit(text: &str) -> ExitCode {
             ExitCode::from(1)
         }
     }
-}
-
-/// Messages are one line of at most 1,000 characters: control characters that a value
-/// brought in are shown escaped, and a huge echoed value is cut.
-fn one_line(msg: &str) -> String {
-    let mut s = String::with_capacity(msg.len().min(1100));
-    for c in msg.chars() {
-        if s.len() >= 1000 {
-            s.push_str("...");
-            break;
-        }
-        match c {
-            '\n' => s.push_str("\\n"),
-            '\r' => s.push_str("\\r"),
-            c if c.is_control() && c != '\t' => s.extend(c.escape_unicode()),
-            c => s.push(c),
-        }
-    }
-    s
 }

@@ -53,7 +53,7 @@ fn check(req: &Ensemble<'_>) -> Result<Checked, Error> {
     if p == 0 {
         return Err(Error::input("keys: give at least one key to set per run"));
     }
-    if req.values.len() % p != 0 {
+    if !req.values.len().is_multiple_of(p) {
         return Err(Error::input(format!(
             "params: {} values do not make rows of {p} (one value per key)",
             req.values.len()
