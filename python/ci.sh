@@ -11,7 +11,7 @@ if [ ! -x "$venv/bin/python" ]; then
     # Debian's python3 keeps venv (ensurepip) in a package of its own.
     python3 -m venv "$venv" || {
         rm -rf "$venv"
-        apt-get install -y python3-venv >/dev/null
+        apt-get update -qq && apt-get install -y -qq python3-venv >/dev/null
         python3 -m venv "$venv"
     }
 fi

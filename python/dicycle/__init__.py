@@ -229,7 +229,7 @@ class Sweep:
 
 def _table(columns: list) -> Any:
     try:
-        import pandas as pd
+        import pandas as pd  # type: ignore[import-untyped, unused-ignore]
     except ImportError:
         return _structured(columns)
     return pd.DataFrame({name: values for name, values in columns})

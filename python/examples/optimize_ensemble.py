@@ -7,6 +7,8 @@ time, so the start is chosen from a coarse ensemble of 400 runs in one call.
     python python/examples/optimize_ensemble.py
 """
 
+from typing import Any
+
 import numpy as np
 from scipy.optimize import minimize
 
@@ -14,7 +16,7 @@ import dicycle
 
 KEYS = ["input.force", "initial.theta"]
 OUT = ["end.x", "max_speed.v"]
-BASE = dict(input={"beta": 0.01}, stop={"rule": "handlebar"})
+BASE: dict[str, Any] = dict(input={"beta": 0.01}, stop={"rule": "handlebar"})
 V_MAX = 20 / 3.6  # m/s
 
 
