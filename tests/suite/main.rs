@@ -11,6 +11,7 @@ mod digital;
 mod drive;
 mod drive_run;
 mod energy;
+mod ensemble;
 mod events;
 mod exact_solution;
 mod fmu;
