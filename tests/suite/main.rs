@@ -53,3 +53,4 @@ mod trig;
 mod units;
 mod usability;
 mod valid;
+mod vendor;
