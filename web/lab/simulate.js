@@ -1,0 +1,241 @@
+// Simulate: every scenario key from /api/keys, grouped as the registry groups them, as a
+// field (any value the CLI takes, "5deg" too) and, for numbers with a useful range, a
+// slider; its unit and one-line doc beside it. Each change re-runs /api/simulate (the last
+// change wins: a change during a run starts one more run when it ends) and redraws the
+// scopes, the end state and the 3D view. The hash carries the changed keys (share link).
+import { api, el, say, download } from "./app.js";
+import { Scope, align } from "./plots.js";
+import { Viewer } from "../viewer.js";
+import { sketchRun } from "./sketch.js";
+
+// Sliders where the registry's range is open: [lo, hi, step] in SI.
+const SLIDERS = {
+  "input.force": [-300, 300, 1], "input.beta": [-0.5, 0.5, 0.001], "initial.theta": [-0.6, 0.6, 0.001],
+  "initial.xdot": [-5, 5, 0.01], "vehicle.user_mass": [20, 150, 0.5], "vehicle.base_mass": [5, 100, 0.5],
+  "vehicle.wheel_radius": [0.05, 0.5, 0.001], "vehicle.com_distance": [0.2, 2, 0.01],
+  "vehicle.user_inertia": [1, 60, 0.5], "stop.t_end": [0.5, 60, 0.5], "control.target_speed": [-6, 6, 0.1],
+};
+// End-state rows as `dicycle simulate` prints them: name, key, unit, decimals.
+const END = [["x", "x", "m", 9], ["xdot", "xdot", "m/s", 9], ["theta", "theta", "rad", 9], ["thetadot", "thetadot", "rad/s", 9]];
+
+// The registry's texts are markdown (docs/scenarios.md): `code` and [links](…) as plain text.
+function plain(t) {
+  return String(t == null ? "" : t).replace(/\[([^\]]*)\]\([^)]*\)/g, "$1").replace(/`/g, "");
+}
+
+// A value a field shows: a number or a name as it is typed ("nonlinear", not `"nonlinear"`).
+function typed(t) {
+  return plain(t).replace(/^"(.*)"$/, "$1");
+}
+
+// A name key's values: the registry's `choices`, or the quoted names its `allowed` lists
+// when that is all it says ("`"theta"` or `"handlebar"`").
+function choices(k) {
+  if (k.choices) return k.choices;
+  if (k.number || !/^`"/.test(String(k.default)) || !k.allowed) return null;
+  const names = Array.from(k.allowed.matchAll(/`"([^"`]+)"`/g), (m) => m[1]);
+  return names.length >= 2 ? names : null;
+}
+
+// A plain default ("35.0", "nonlinear"), or null for one that is a phrase ("a step of 0 N").
+function plainDefault(k) {
+  const d = typed(k.default);
+  if (k.number) return Number.isFinite(Number(d)) && d !== "" ? d : null;
+  return /^[A-Za-z0-9_.+-]+$/.test(d) && d !== "none" ? d : null;
+}
+
+export class SimulatePage {
+  constructor({ keys }) {
+    this.keys = keys.keys;
+    this.groups = keys.groups;
+    this.set = {};
+    this.fields = {};
+    this.busy = false;
+    this.again = false;
+    this.runs = 0;
+    this.form();
+    this.scopes = {};
+    this.plots = document.getElementById("sim-plots");
+    this.endEl = document.getElementById("sim-end");
+    for (const box of document.querySelectorAll("#page-simulate .overlay")) box.addEventListener("change", () => this.changed());
+    document.getElementById("sim-share").addEventListener("click", () => this.share());
+    document.getElementById("sim-toml").addEventListener("click", () => this.files("scenario_toml", "scenario.toml"));
+    document.getElementById("sim-csv").addEventListener("click", () => this.files("trajectory_csv", "trajectory.csv"));
+    document.getElementById("sim-reset").addEventListener("click", () => { this.set = {}; this.bundled = null; this.fill(); this.changed(); });
+    this.ready = Promise.resolve();
+  }
+
+  form() {
+    const root = document.getElementById("sim-form");
+    for (const g of this.groups) {
+      const keys = this.keys.filter((k) => k.group === g);
+      if (!keys.length) continue;
+      const d = el("details", {}, root);
+      if (["model", "input", "vehicle", "initial", "stop"].includes(g)) d.open = true;
+      el("summary", { text: `${g} (${keys.length})` }, d);
+      for (const k of keys) this.field(d, k);
+    }
+  }
+
+  field(parent, k) {
+    const box = el("div", { class: "key", "data-key": k.name }, parent);
+    const label = el("label", { title: plain(k.doc) + (k.allowed ? ` (allowed: ${plain(k.allowed)})` : "") }, box);
+    el("span", { text: k.name.replace(/^[^.]*\./, "") }, label);
+    let input, slider = null;
+    const names = choices(k);
+    if (names) {
+      input = el("select", { "aria-label": k.name }, label);
+      for (const c of names) el("option", { value: c, text: c }, input);
+    } else {
+      input = el("input", { type: "text", "aria-label": k.name, placeholder: typed(k.default) }, label);
+      const r = SLIDERS[k.name] || (k.number && k.range && k.range.lo != null && k.range.hi != null ? [k.range.lo, k.range.hi, (k.range.hi - k.range.lo) / 500] : null);
+      if (r) {
+        slider = el("input", { type: "range", min: r[0], max: r[1], step: r[2], "aria-label": k.name + " slider" }, label);
+        slider.addEventListener("input", () => { input.value = slider.value; this.edit(k.name, slider.value); });
+      }
+    }
+    el("span", { class: "unit", text: k.unit || "" }, label);
+    el("div", { class: "doc", text: plain(k.doc) }, box);
+    input.addEventListener("change", () => {
+      if (slider && Number.isFinite(Number(input.value))) slider.value = input.value;
+      this.edit(k.name, input.value);
+    });
+    this.fields[k.name] = { box, input, slider, k, def: plainDefault(k) };
+  }
+
+  edit(name, value) {
+    const f = this.fields[name];
+    if (value === "" || value === f.def) delete this.set[name]; else this.set[name] = value;
+    this.fields[name].box.classList.toggle("changed", name in this.set);
+    this.changed();
+  }
+
+  // The fields show the defaults, or the set values.
+  fill() {
+    for (const name in this.fields) {
+      const f = this.fields[name], v = name in this.set ? this.set[name] : f.def;
+      f.input.value = v == null ? "" : v;
+      if (f.slider) f.slider.value = v != null && Number.isFinite(Number(v)) ? v : 0;
+      f.box.classList.toggle("changed", name in this.set);
+      f.box.classList.remove("bad");
+    }
+  }
+
+  overlays() {
+    return Array.from(document.querySelectorAll("#page-simulate .overlay")).filter((b) => b.checked).map((b) => b.value);
+  }
+
+  // The share link: #simulate?KEY=VALUE&…&overlay=linear,multibody.
+  hash() {
+    const p = new URLSearchParams(this.bundled ? { scenario: this.bundled } : {});
+    for (const k in this.set) p.set(k, this.set[k]);
+    const o = this.overlays();
+    if (o.length) p.set("overlay", o.join(","));
+    return "#simulate" + (p.toString() ? "?" + p.toString() : "");
+  }
+
+  share() {
+    const url = location.href.split("#")[0] + this.hash();
+    if (navigator.clipboard) navigator.clipboard.writeText(url).catch(() => {});
+    say("share link: " + url);
+  }
+
+  enter(params) {
+    const set = {};
+    for (const [k, v] of params) if (k !== "overlay" && k !== "scenario") set[k] = v;
+    const bundled = params.get("scenario") || null;
+    const o = (params.get("overlay") || "").split(",");
+    for (const b of document.querySelectorAll("#page-simulate .overlay")) b.checked = o.includes(b.value);
+    if (this.entered && JSON.stringify(set) === JSON.stringify(this.set) && bundled === this.bundled) return;
+    this.entered = true;
+    this.bundled = bundled;
+    this.set = set;
+    this.fill();
+    this.changed();
+  }
+
+  changed() {
+    history.replaceState(null, "", this.hash());
+    this.changedAt = performance.now();
+    if (this.busy) { this.again = true; return; }
+    this.run().catch((e) => console.error(e));
+  }
+
+  // The request's scenario: a bundled file (a study's variant, a report section) or the
+  // defaults, with the changed keys over it.
+  scenario(extra) {
+    const s = { set: Object.assign({}, this.set, extra || {}) };
+    if (this.bundled) s.bundled = this.bundled;
+    return s;
+  }
+
+  async run() {
+    this.busy = true;
+    const started = this.changedAt;
+    try {
+      const main = api("simulate", { scenario: this.scenario(), samples: true });
+      const others = this.overlays().filter((m) => m !== (this.set.model || this.fields.model.def));
+      const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }).then((r) => [m, r], (e) => [m, e]));
+      const r = await main;
+      const more = await Promise.all(extra);
+      for (const f of Object.values(this.fields)) f.box.classList.remove("bad");
+      this.draw(r, more);
+      this.last = r;
+      // Measured once the browser has painted the redrawn plots and view.
+      await new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0)));
+      this.runs++;
+      this.latency = performance.now() - started;
+      say(`${r.title}: ${this.latency.toFixed(0)} ms from the change to the redrawn plots`);
+    } catch (e) {
+      const key = e.body && e.body.key;
+      if (key && this.fields[key]) this.fields[key].box.classList.add("bad");
+      say(e.message, true);
+      this.errors = (this.errors || 0) + 1;
+    } finally {
+      this.busy = false;
+      if (this.again) { this.again = false; this.changedAt = performance.now(); this.run().catch((e) => console.error(e)); }
+    }
+  }
+
+  scope(name, label) {
+    if (!this.scopes[name]) this.scopes[name] = new Scope(this.plots, label);
+    return this.scopes[name];
+  }
+
+  draw(r, more) {
+    const s = r.summary, u = r.units || {};
+    const model = s.model || this.set.model || "nonlinear";
+    const runs = [[model, r]].concat(more.filter(([, x]) => !(x instanceof Error)));
+    const failed = more.filter(([, x]) => x instanceof Error).map(([m, x]) => `${m}: ${x.message}`);
+    const chans = [["x", "x"], ["theta", "\u03b8"], ["xdot", "\u1e8b"]];
+    if (r.trajectory.current) chans.push(["current", "motor current"], ["power", "power"]);
+    for (const [c, label] of chans) {
+      const cols = runs.filter(([, x]) => x.trajectory[c]).map(([, x]) => [x.trajectory.t, x.trajectory[c]]);
+      this.scope(c, `${label} [${u[c] || ""}]`).set(align(cols), runs.filter(([, x]) => x.trajectory[c]).map(([m]) => `${c} ${m}`));
+    }
+    for (const c of ["current", "power"]) if (!r.trajectory.current && this.scopes[c]) { this.scopes[c].box.remove(); delete this.scopes[c]; }
+    const e = s.end, lines = [`${r.title}`, `end          ${e.reason} at t = ${e.t.toFixed(9)} s`];
+    for (const [name, key, unit, d] of END) if (e[key] != null) lines.push(`${name.padEnd(12)} ${e[key].toFixed(d)} ${unit}`);
+    if (s.max_speed) lines.push(`max speed    ${s.max_speed.v.toFixed(9)} m/s (${(s.max_speed.v * 3.6).toFixed(4)} km/h) at t = ${s.max_speed.t.toFixed(9)} s`);
+    if (failed.length) lines.push("overlay failed: " + failed.join("; "));
+    this.endEl.textContent = lines.join("\n");
+    this.view(r);
+  }
+
+  // The 3D view: the server's animation when it sends one, else the planar sketch.
+  view(r) {
+    const sc = r.summary.scenario || {}, v = sc.vehicle || {};
+    const beta = sc.input && typeof sc.input.beta === "number" ? sc.input.beta : 0;
+    const run = r.animation || sketchRun(r.title, r.trajectory, r.summary.end, v.wheel_radius || 0.127, v.com_distance || 1, beta, sc.stop && sc.stop.rule);
+    if (!this.viewer) this.viewer = new Viewer(document.getElementById("sim-view"), run);
+    else this.viewer.setRun(run);
+    this.viewer.show(this.viewer.n - 1);
+  }
+
+  async files(field, name) {
+    try {
+      const f = await api("simulate/files", { scenario: this.scenario() });
+      download(name, f[field], name.endsWith(".csv") ? "text/csv" : "text/plain");
+    } catch (e) { say(e.message, true); }
+  }
+}
