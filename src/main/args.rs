@@ -198,8 +198,8 @@ pub struct SimulateArgs {
     /// Also draw x, theta and xdot against time into DIR/plot.svg and plot.png (needs --out).
     #[arg(long, requires = "out")]
     pub plot: bool,
-    /// Write the run as one self-contained HTML page: a 3D and a side view with
-    /// play/pause, scrub, speed and readouts of t, x, xdot and theta.
+    /// Write the run as one self-contained HTML page: a 3D view (three.js; follow, orbit and
+    /// side cameras) with play/pause, scrub, speed and readouts of t, x, xdot and theta.
     #[arg(long, value_name = "FILE.html")]
     pub animate: Option<PathBuf>,
 }

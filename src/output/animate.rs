@@ -1,8 +1,8 @@
 //! The animation: one run as a self-contained HTML page (`simulate --animate FILE.html`)
 //! or as a player embedded in the report. The page carries the run's samples and every
-//! body's pose per sample; `assets/player/player.js`, embedded at build time, draws them
-//! (a 3D view and a side view, with play/pause, scrub, speed and readouts). Format:
-//! docs/formats.md, "Animation".
+//! body's pose per sample; the three.js viewer `web/viewer.js`, embedded at build time with
+//! the vendored three.js, draws them (lit, with shadows, follow, orbit and side cameras,
+//! play/pause, scrub, speed and read-outs). Format: docs/formats.md, "Animation".
 
 use super::multibody::shape_json;
 use crate::model::multibody::{Model, Pose, PoseRow};
@@ -12,15 +12,38 @@ use crate::vehicle::Vehicle;
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
-/// The player, plain JavaScript on Canvas 2D (no libraries): drawing, what spatial runs
-/// add, and the player itself, in that order (each file uses the ones before it).
-pub const PLAYER_JS: &str = concat!(
-    include_str!("../../assets/player/scene.js"),
-    include_str!("../../assets/player/ground.js"),
-    include_str!("../../assets/player/player.js")
-);
-/// Its styles, shared with the report page.
-pub const PLAYER_CSS: &str = include_str!("../../assets/player/player.css");
+/// The viewer's ES modules, embedded at build time, by their paths under `web/`: three.js
+/// and its OrbitControls (vendored, tools/vendor-web.sh) and dicycle's viewer.
+const MODULES: [(&str, &str); 4] = [
+    (
+        "vendor/three/three.core.js",
+        include_str!("../../web/vendor/three/three.core.js"),
+    ),
+    (
+        "vendor/three/three.module.js",
+        include_str!("../../web/vendor/three/three.module.js"),
+    ),
+    (
+        "vendor/three/addons/controls/OrbitControls.js",
+        include_str!("../../web/vendor/three/addons/controls/OrbitControls.js"),
+    ),
+    ("viewer.js", include_str!("../../web/viewer.js")),
+];
+/// Turns the modules into blob: URLs and mounts the viewer (works from file://).
+const LOADER_JS: &str = include_str!("../../web/offline.js");
+/// The viewer's styles, shared with the report page and the lab.
+pub const PLAYER_CSS: &str = include_str!("../../web/viewer.css");
+
+/// The viewer for an offline page: each module as `<script type="text/plain"
+/// data-module=PATH>` (inert until the loader runs), then the loader. No module holds
+/// `</script` or `<!--` (a unit test checks), so each is carried as it is.
+pub fn viewer_scripts() -> String {
+    let mut s = String::new();
+    for (path, code) in MODULES {
+        s += &format!("<script type=\"text/plain\" data-module=\"{path}\">\n{code}</script>\n");
+    }
+    s + &format!("<script>\n{LOADER_JS}</script>\n")
+}
 
 /// What the player draws: the bodies and, per sample, every body's pose.
 pub struct Scene {
@@ -353,14 +376,35 @@ pub fn escape(text: &str) -> String {
 pub fn animation_html(data: &Value) -> String {
     let title = escape(data["title"].as_str().unwrap_or("dicycle run"));
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>{title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 1em; color: #2e3440; }}\n{PLAYER_CSS}</style>\n</head>\n<body>\n{}<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n",
-        player_fragment("run", data)
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>{title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 1em; color: #2e3440; }}\n{PLAYER_CSS}</style>\n</head>\n<body>\n{}{}</body>\n</html>\n",
+        player_fragment("run", data),
+        viewer_scripts()
     )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_embedded_module_can_end_its_script_element_early() {
+        for (path, code) in MODULES {
+            let lower = code.to_ascii_lowercase();
+            assert!(
+                !lower.contains("</script") && !lower.contains("<!--"),
+                "{path}"
+            );
+        }
+        // The loader points these imports at the modules' blob: URLs (web/offline.js).
+        assert!(MODULES[1].1.contains("from './three.core.js'"));
+        assert!(MODULES[2].1.contains("from 'three'"));
+        assert!(MODULES[3].1.contains("from \"three\""));
+        assert!(
+            MODULES[3]
+                .1
+                .contains("from \"three/addons/controls/OrbitControls.js\"")
+        );
+    }
 
     #[test]
     fn a_long_run_is_thinned_to_max_frames_keeping_both_ends() {

@@ -2,7 +2,7 @@
 //! players are embedded with their data, and nothing is fetched from a network.
 
 use super::{Cell, Section};
-use crate::output::animate::{PLAYER_CSS, PLAYER_JS, escape};
+use crate::output::animate::{PLAYER_CSS, escape, viewer_scripts};
 use std::fmt::Write as _;
 
 /// The widest the page's content gets, in CSS pixels (body max-width, content box).
@@ -34,7 +34,26 @@ span.num { font-family: monospace; white-space: nowrap; }
 figure { margin: 0; }
 figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e5e9f0; }
 figcaption { font-size: 0.9em; color: #4c566a; }
+.lab-link { display: none; }
+.served .lab-link { display: block; }
 ";
+
+/// The lab page (`dicycle serve`, one folder up from the served report) that opens a
+/// section's run: its first `--scenario FILE` in Simulate, or its study in Studies.
+fn lab_link(commands: &[String]) -> Option<String> {
+    for c in commands {
+        let words: Vec<&str> = c.split_whitespace().collect();
+        if let Some(i) = words.iter().position(|w| *w == "--scenario") {
+            return words
+                .get(i + 1)
+                .map(|f| format!("../#simulate?scenario={f}"));
+        }
+        if let Some(i) = words.iter().position(|w| *w == "sweep" || *w == "optimize") {
+            return words.get(i + 1).map(|f| format!("../#studies?study={f}"));
+        }
+    }
+    None
+}
 
 fn cell_html(c: &Cell) -> String {
     match c {
@@ -105,6 +124,13 @@ pub fn page(sections: &[Section]) -> String {
             let _ = writeln!(s, "{}", escape(c));
         }
         s.push_str("</code></pre>\n");
+        if let Some(link) = lab_link(&sec.commands) {
+            let _ = writeln!(
+                s,
+                "<p class=\"lab-link\"><a href=\"{}\" target=\"_top\">Open this in the lab</a></p>",
+                escape(&link)
+            );
+        }
         for t in &sec.tables {
             let _ = writeln!(
                 s,
@@ -143,7 +169,10 @@ pub fn page(sections: &[Section]) -> String {
         }
         s.push_str("</section>\n");
     }
-    let _ = write!(s, "<script>\n{PLAYER_JS}</script>\n</body>\n</html>\n");
+    // Served by `dicycle serve`, the sections link into the lab; from file:// they do not.
+    s.push_str("<script>if (location.protocol.startsWith(\"http\")) document.documentElement.classList.add(\"served\");</script>\n");
+    s += &viewer_scripts();
+    s.push_str("</body>\n</html>\n");
     s
 }
 

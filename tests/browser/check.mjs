@@ -2,7 +2,8 @@
 // DevTools protocol (playwright-core) and checks what a person would see:
 //   - no console errors, no page errors, no request that leaves file://;
 //   - every table holds numbers, every figure loads;
-//   - after Play, every player's canvases are drawn (not blank) and have moved;
+//   - the three.js viewer mounts (WebGL, SwiftShader in headless Chromium); after Play,
+//     every player's canvas is drawn (not blank) and has moved;
 //   - players fill their container; at a phone's width (390 px) nothing overflows
 //     sideways; under the handlebar rule the readout shows θ + β;
 //   - a turning ride's player: camera toggles, track, ground (spatial.mjs).
@@ -23,8 +24,9 @@ if (!reportPath || !animationPath || !outDir) {
 }
 mkdirSync(outDir, { recursive: true });
 
+// WebGL without a GPU: SwiftShader through ANGLE (the viewer is three.js on WebGL).
 const FLAGS = [
-  "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+  "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-first-run",
   "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ];
 const browser = await chromium.launch({
@@ -40,17 +42,26 @@ async function open(name, file, width = 1280) {
   page.on("pageerror", (e) => fail(name, `page error: ${e.message}`));
   page.on("request", (r) => {
     const u = r.url();
-    if (!u.startsWith("file:") && !u.startsWith("data:")) fail(name, `network request: ${u}`);
+    if (!u.startsWith("file:") && !u.startsWith("data:") && !u.startsWith("blob:")) fail(name, `network request: ${u}`);
   });
   page.on("requestfailed", (r) => fail(name, `failed to load ${r.url()}`));
   await page.goto(pathToFileURL(resolve(file)).href, { waitUntil: "load" });
+  // The viewer's modules load from blob: URLs after the page: wait for its players.
+  await page.waitForFunction(() => window.dicycle && window.dicycle.players, null, { timeout: 30000 })
+    .catch(() => fail(name, "the viewer did not mount (window.dicycle.players)"));
   return page;
 }
 
-// Fraction of pixels unlike the corner pixel (the background), and a checksum.
+// Fraction of pixels unlike the corner pixel (the background), and a checksum. The WebGL
+// canvas keeps its drawing buffer (preserveDrawingBuffer) and is read through a 2D copy.
 async function canvasState(page) {
   return page.evaluate(() => Array.from(document.querySelectorAll(".dicycle-player canvas")).map((c) => {
-    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    const copy = document.createElement("canvas");
+    copy.width = c.width;
+    copy.height = c.height;
+    const g = copy.getContext("2d");
+    g.drawImage(c, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
     let differ = 0, sum = 0;
     for (let i = 0; i < d.length; i += 4) {
       if (d[i] !== d[0] || d[i + 1] !== d[1] || d[i + 2] !== d[2]) differ++;
@@ -66,16 +77,23 @@ async function checkPlayers(name, page, minPlayers) {
   const before = await canvasState(page);
   const buttons = await page.$$(".dicycle-player .dp-play");
   for (const b of buttons) await b.click();
-  await page.waitForTimeout(1500);
+  // SwiftShader renders on the CPU: wait until every player has moved on (at most 30 s).
+  await page.waitForFunction(() => window.dicycle.players.every((p) => p.k > 0 && p.drawn > 2), null,
+    { timeout: 30000, polling: 100 }).catch(() => {});
+  await page.waitForTimeout(300);
+  // Paused, the viewers stop rendering: a full-page screenshot is then quick.
+  await page.evaluate(() => window.dicycle.players.forEach((p) => p.pause()));
   const after = await canvasState(page);
   const state = await page.evaluate(() => window.dicycle.players.map((p) => ({
     k: p.k, drawn: p.drawn, readout: p.readout.textContent,
+    webgl: !!(p.renderer && p.renderer.getContext() instanceof WebGL2RenderingContext),
   })));
   after.forEach((c, i) => {
     if (!(c.ink > 0.02)) fail(name, `canvas ${i} is blank after play (${(100 * c.ink).toFixed(2)} % drawn)`);
     if (c.sum === before[i].sum) fail(name, `canvas ${i} did not change during play`);
   });
   state.forEach((p, i) => {
+    if (!p.webgl) fail(name, `player ${i} draws without a WebGL2 context`);
     if (!(p.k > 0 && p.drawn > 2)) fail(name, `player ${i} did not advance (frame ${p.k}, ${p.drawn} draws)`);
     if (!/t = \d+\.\d+ s/.test(p.readout) || !/x = [+-]\d/.test(p.readout)) fail(name, `player ${i} readout: ${p.readout}`);
   });
@@ -142,13 +160,19 @@ async function checkNarrow(name, file, shot) {
   const page = await open("animation", animationPath);
   const players = await checkPlayers("animation", page, 1);
   await page.screenshot({ path: `${outDir}/animation.png`, fullPage: true });
-  console.log(`animation: frame ${players[0].k} after 1.5 s: ${players[0].readout}`);
-  // The speed menu: at 0.25x, one second of play covers about 0.25 s of the run.
+  console.log(`animation: frame ${players[0].k} after play: ${players[0].readout}`);
+  // The speed menu: at 0.25x, the run advances at a quarter of the wall clock or slower
+  // (a frame over 0.25 s is cut short): 0.1 s of the run takes at least 0.4 s.
+  await page.evaluate(() => { const p = window.dicycle.players[0]; p.pause(); p.show(0); });
   await page.selectOption(".dicycle-player select", "0.25");
-  await page.click(".dicycle-player .dp-play"); // Replay from the start
-  await page.waitForTimeout(1000);
+  const wall = await page.evaluate(() => new Promise((done) => {
+    const p = window.dicycle.players[0], t0 = performance.now();
+    p.play();
+    const poll = () => (p.simT >= 0.1 ? done((performance.now() - t0) / 1000) : setTimeout(poll, 10));
+    poll();
+  }));
   const t = await page.evaluate(() => window.dicycle.players[0].simT);
-  if (!(t > 0.1 && t < 0.5)) fail("animation", `at 0.25x speed, 1 s of play reached t = ${t} s`);
+  if (!(wall >= 0.4 && wall < 20)) fail("animation", `at 0.25x speed, t = ${t} s of the run took ${wall} s`);
   // Scrubbing pauses and shows that sample.
   await page.evaluate(() => {
     const s = document.querySelector(".dicycle-player .dp-scrub");
@@ -157,7 +181,7 @@ async function checkNarrow(name, file, shot) {
   });
   const scrubbed = await page.evaluate(() => ({ k: window.dicycle.players[0].k, playing: window.dicycle.players[0].playing }));
   if (scrubbed.k !== 40 || scrubbed.playing) fail("animation", `scrub to 40 gave frame ${scrubbed.k}, playing ${scrubbed.playing}`);
-  console.log(`animation: 0.25x speed reached t = ${t.toFixed(3)} s in 1 s; scrub ok`);
+  console.log(`animation: at 0.25x speed, t = ${t.toFixed(3)} s took ${wall.toFixed(2)} s; scrub ok`);
   await page.close();
 }
 

@@ -22,13 +22,14 @@ out=target/browser
 rm -rf "$out"
 mkdir -p "$out"
 cargo build --release --quiet
-./target/release/dicycle report --out "$out/report"
-./target/release/dicycle simulate --scenario scenarios/fig11-simulationx-initial.toml \
+bin="${CARGO_TARGET_DIR:-target}/release/dicycle"
+"$bin" report --out "$out/report"
+"$bin" simulate --scenario scenarios/fig11-simulationx-initial.toml \
     --animate "$out/fig11.html" >/dev/null
-./target/release/dicycle simulate --force 294.4 --beta 0.01 --theta0 0.24 --stop handlebar \
+"$bin" simulate --force 294.4 --beta 0.01 --theta0 0.24 --stop handlebar \
     --animate "$out/sketch.html" >/dev/null
 # A turning ride that ends over 100 m from its start (the slalom, then straight on).
-./target/release/dicycle simulate --scenario scenarios/slalom.toml --set stop.t_end=40 \
+"$bin" simulate --scenario scenarios/slalom.toml --set stop.t_end=40 \
     --animate "$out/spatial.html" >/dev/null
 CHROMIUM="$(command -v chromium)" node tests/browser/check.mjs \
     "$out/report/index.html" "$out/fig11.html" "$out" "$out/sketch.html" "$out/spatial.html"

@@ -227,11 +227,8 @@ fn the_handlebar_rule_carries_beta_for_the_theta_plus_beta_readout() {
     // The player shows θ + β when the rule is the handlebar's, and fits its width.
     assert!(html.contains("run.stop_rule === \"handlebar\""));
     assert!(html.contains("\\u03b8 + \\u03b2 = "));
-    let (js, css) = (
-        dicycle::output::animate::PLAYER_JS,
-        dicycle::output::animate::PLAYER_CSS,
-    );
-    assert!(js.contains("this.views.clientWidth") && !js.contains("canvas(views, 640"));
+    let css = dicycle::output::animate::PLAYER_CSS;
+    assert!(html.contains("this.views.clientWidth"));
     assert!(!css.contains("660px"), "a fixed-width player");
     assert!(html.contains("name=\"viewport\""));
     let _ = std::fs::remove_dir_all(&dir);

@@ -236,6 +236,7 @@ fn produced(out: &Path) -> Files {
                 Some(csv) if rel.ends_with(".csv.sha256") => {
                     check_chunks(&text, &fs::read(out.join(csv)).unwrap_or_default())
                 }
+                _ if rel.ends_with(".html") => vendored_masked(&text),
                 _ => text,
             };
             Content::Text(normalise(&text, out))
@@ -243,6 +244,30 @@ fn produced(out: &Path) -> Files {
         map.insert(format!("out/{rel}"), content);
     }
     map
+}
+
+/// The vendored modules a page carries (three.js, `<script type="text/plain"
+/// data-module="vendor/…">`) as their sha256: web/vendor/SHA256SUMS and
+/// tests/suite/vendor.rs pin their bytes, and 2 MB of them need not sit in every golden page.
+fn vendored_masked(html: &str) -> String {
+    const OPEN: &str = "<script type=\"text/plain\" data-module=\"vendor/";
+    let mut out = String::with_capacity(html.len());
+    let mut rest = html;
+    while let Some(i) = rest.find(OPEN) {
+        let Some(body) = rest[i..].find('>').map(|j| i + j + 1) else {
+            break;
+        };
+        let Some(end) = rest[body..].find("</script>").map(|j| body + j) else {
+            break;
+        };
+        out += &rest[..body];
+        out += &format!(
+            "<vendored, sha256 {}>",
+            sha256_hex(rest[body..end].as_bytes())
+        );
+        rest = &rest[end..];
+    }
+    out + rest
 }
 
 /// A token: a number (with its value) or any other run of text, at byte `at`.

@@ -40,8 +40,14 @@ fn vendored_files_match_their_sha256sums() {
     let mut present = BTreeSet::new();
     walk(&dir, "", &mut present);
     present.remove("SHA256SUMS");
-    assert_eq!(listed, present, "web/vendor/ and SHA256SUMS list different files");
+    assert_eq!(
+        listed, present,
+        "web/vendor/ and SHA256SUMS list different files"
+    );
     for lib in ["three", "uplot"] {
-        assert!(listed.contains(&format!("{lib}/LICENSE")), "{lib} has no LICENSE");
+        assert!(
+            listed.contains(&format!("{lib}/LICENSE")),
+            "{lib} has no LICENSE"
+        );
     }
 }
