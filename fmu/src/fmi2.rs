@@ -448,7 +448,7 @@ mod tests {
     fn unpacked(tag: &str) -> (std::path::PathBuf, std::ffi::CString) {
         let dir = std::env::temp_dir().join(format!("dicycle-fmu-{tag}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let fmu = describe("nonlinear", None).unwrap();
+        let fmu = describe("nonlinear", None, "force").unwrap();
         for (name, text) in resources(&fmu) {
             std::fs::write(dir.join(name), text).unwrap();
         }

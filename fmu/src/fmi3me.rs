@@ -288,7 +288,7 @@ mod tests {
         let null = std::ptr::null_mut();
         let dir = std::env::temp_dir().join(format!("dicycle-fmu3-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let fmu = describe("linear", None).unwrap();
+        let fmu = describe("linear", None, "force").unwrap();
         for (name, text) in resources(&fmu) {
             std::fs::write(dir.join(name), text).unwrap();
         }

@@ -91,7 +91,7 @@ pub enum Command {
     /// Write the model as an FMU (FMI 2.0 or 3.0, Model Exchange and Co-Simulation) for
     /// Simulink, OpenModelica, SimulationX or any FMI importer (docs/fmu.md).
     #[command(
-        after_help = "Examples:\n  cargo build --release -p dicycle-fmu   # the FMU's binary, once\n  dicycle export-fmu --model nonlinear --out out/dicycle_nonlinear.fmu\n  dicycle export-fmu --model multibody --components models/analytic-equivalent.toml --fmi 3 --out out/mb.fmu"
+        after_help = "Examples:\n  cargo build --release -p dicycle-fmu   # the FMU's binary, once\n  dicycle export-fmu --model nonlinear --out out/dicycle_nonlinear.fmu\n  dicycle export-fmu --model multibody --components models/analytic-equivalent.toml --fmi 3 --out out/mb.fmu\n  dicycle export-fmu --model nonlinear --drive torque --out out/dicycle_nonlinear_torque.fmu"
     )]
     ExportFmu(ExportFmuArgs),
     /// Every scenario key (--set, study axes): its unit, default, allowed values and meaning.
@@ -277,6 +277,10 @@ pub struct ExportFmuArgs {
     /// Component file for --model multibody [default: models/seed-transporter.toml, built in].
     #[arg(long, value_name = "FILE.toml")]
     pub components: Option<PathBuf>,
+    /// The input that drives it: force (the seed's thrust F, N) or torque (the total
+    /// hub torque tau, N*m, its reaction on the pitching chassis).
+    #[arg(long, default_value = "force")]
+    pub drive: String,
     /// The FMI version: 2 (2.0, what Simulink, OpenModelica and SimulationX import most
     /// widely) or 3 (3.0).
     #[arg(long, default_value = "2")]

@@ -438,7 +438,7 @@ fn fmu_binary(given: Option<&Path>) -> Result<Vec<u8>, Error> {
 
 fn export_fmu(a: ExportFmuArgs) -> Result<String, Error> {
     let fmi = output::fmu::Fmi::parse(&a.fmi).map_err(Error::input)?;
-    let fmu = app::fmu::describe(&a.model, a.components.as_deref())?;
+    let fmu = app::fmu::describe(&a.model, a.components.as_deref(), &a.drive)?;
     output::check_out_file("out", &a.out).map_err(Error::input)?;
     let binary = fmu_binary(a.binary.as_deref())?;
     let bytes = output::fmu::pack(&fmu, fmi, &binary).map_err(Error::failure)?;

@@ -13,6 +13,7 @@ use crate::drive::Drive;
 use crate::model::linear::Linear;
 use crate::model::multibody::{self, Reduced};
 use crate::model::nonlinear::Nonlinear;
+use crate::model::plant::Effort;
 use crate::model::{ModelKind, Plant, Values};
 use crate::ode::{SolveError, State};
 use std::f64::consts::FRAC_PI_2;
@@ -38,14 +39,15 @@ pub(crate) fn fall_margins(
 impl Setup {
     /// Whether this setup is the seed's kind of run that [`Setup::advance`] and
     /// [`Setup::rates_under`] take: a planar built-in model (linear, nonlinear or
-    /// multibody) under the thrust alone, no controller, push or hub drive.
+    /// multibody) under the thrust or an ideal hub torque alone, no controller, push
+    /// or motor.
     pub fn is_open_loop_planar(&self) -> bool {
         self.model != ModelKind::Spatial
             && self.plant.is_none()
             && self.spatial.is_none()
             && self.control.is_none()
             && self.push.is_none()
-            && matches!(self.drive, Drive::Force(_))
+            && matches!(self.drive, Drive::Force(_) | Drive::Torque(_))
     }
 
     /// One span of the run: from the state `y` for `span` seconds, or to the first
@@ -58,17 +60,37 @@ impl Setup {
         self.run()
     }
 
-    /// ẏ of the plant at `y` under the thrust `thrust` \[N\]: model exchange's
-    /// derivatives. None unless [`Setup::is_open_loop_planar`].
-    pub fn rates_under(&self, y: &State<4>, thrust: f64) -> Option<State<4>> {
+    /// ẏ of the plant at `y` under the drive's command `command` (the thrust \[N\], or
+    /// the hub torque \[N·m\] as generalised forces): model exchange's derivatives.
+    /// None unless [`Setup::is_open_loop_planar`].
+    pub fn rates_under(&self, y: &State<4>, command: f64) -> Option<State<4>> {
         if !self.is_open_loop_planar() {
             return None;
         }
+        let torque = match self.drive {
+            Drive::Torque(hub) => Some(hub.q(command)),
+            _ => None,
+        };
+        // The thrust path stays the one the solve takes (Plant::rates_thrust).
+        let rates = |p: &dyn Fn(&Effort) -> State<4>, thrust: &dyn Fn() -> State<4>| match torque {
+            Some(q) => p(&Effort {
+                thrust: 0.0,
+                q: [q.x, q.theta],
+            }),
+            None => thrust(),
+        };
         Some(match self.model {
-            ModelKind::Linear => Linear::new(&self.planar).rates_thrust(y, thrust),
-            ModelKind::Nonlinear => Nonlinear::new(&self.planar).rates_thrust(y, thrust),
+            ModelKind::Linear => {
+                let m = Linear::new(&self.planar);
+                rates(&|e| m.rates(y, e), &|| m.rates_thrust(y, command))
+            }
+            ModelKind::Nonlinear => {
+                let m = Nonlinear::new(&self.planar);
+                rates(&|e| m.rates(y, e), &|| m.rates_thrust(y, command))
+            }
             ModelKind::Multibody => {
-                Reduced::new(self.multibody.as_deref()?).rates_thrust(y, thrust)
+                let m = Reduced::new(self.multibody.as_deref()?);
+                rates(&|e| m.rates(y, e), &|| m.rates_thrust(y, command))
             }
             ModelKind::Spatial => return None,
         })

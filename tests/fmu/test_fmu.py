@@ -18,6 +18,8 @@ from fmpy.validation import validate_fmu
 ROOT = Path(__file__).resolve().parents[2]
 DICYCLE = os.environ.get("DICYCLE", str(ROOT / "target" / "release" / "dicycle"))
 MODELS = ["linear", "nonlinear", "multibody"]
+# The units driven by the hub torque (`export-fmu --drive torque`).
+TORQUE = ["nonlinear-torque", "multibody-torque"]
 VERSIONS = ["2", "3"]
 
 # The README's S1 run (nonlinear), the seed's Fig. 8 run (linear) and its SimulationX
@@ -38,6 +40,19 @@ RUNS = {
         flags=["--force", "82", "--beta", "5deg", "--theta0", "15deg", "--stop", "handlebar"],
         start={"input.force": 82.0, "input.beta": np.radians(5.0), "theta": np.radians(15.0), "stop.rule": 2},
     ),
+    # The hub torque, its reaction on the pitching chassis.
+    "s1-torque": dict(
+        model="nonlinear",
+        fmu="nonlinear-torque",
+        flags=["--set", "drive.kind=torque", "--set", "input.torque=40", "--beta", "0.01", "--theta0", "0.24", "--stop", "handlebar"],
+        start={"input.torque": 40.0, "input.beta": 0.01, "theta": 0.24, "stop.rule": 2},
+    ),
+    "multibody-torque": dict(
+        model="multibody",
+        fmu="multibody-torque",
+        flags=["--set", "drive.kind=torque", "--set", "input.torque=40", "--beta", "5deg", "--theta0", "15deg", "--stop", "handlebar"],
+        start={"input.torque": 40.0, "input.beta": np.radians(5.0), "theta": np.radians(15.0), "stop.rule": 2},
+    ),
 }
 
 
@@ -54,6 +69,11 @@ def fmus(tmp_path_factory):
             p = out / f"{m}-fmi{fmi}.fmu"
             dicycle("export-fmu", "--model", m, "--fmi", fmi, "--out", str(p))
             paths[m, fmi] = str(p)
+        for name in TORQUE:
+            p = out / f"{name}-fmi{fmi}.fmu"
+            m = name.removesuffix("-torque")
+            dicycle("export-fmu", "--model", m, "--drive", "torque", "--fmi", fmi, "--out", str(p))
+            paths[name, fmi] = str(p)
     return paths
 
 
@@ -67,7 +87,7 @@ def reference(tmp_path, run):
 
 
 @pytest.mark.parametrize("fmi", VERSIONS)
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", MODELS + TORQUE)
 def test_every_fmu_passes_fmpy_validation(fmus, model, fmi):
     problems = validate_fmu(fmus[model, fmi])
     assert problems == []
@@ -75,7 +95,10 @@ def test_every_fmu_passes_fmpy_validation(fmus, model, fmi):
     assert md.fmiVersion == ("2.0" if fmi == "2" else "3.0")
     assert md.modelExchange is not None and md.coSimulation is not None
     names = {v.name for v in md.modelVariables}
-    assert {"x", "xdot", "theta", "thetadot", "lean", "fallen", "input.force", "input.beta"} <= names
+    command = "input.torque" if model in TORQUE else "input.force"
+    assert {"x", "xdot", "theta", "thetadot", "lean", "fallen", command, "input.beta"} <= names
+    other = "input.force" if model in TORQUE else "input.torque"
+    assert other not in names
 
 
 def deviations(result, ref):
@@ -108,7 +131,7 @@ def test_fmpy_reproduces_dicycle_simulate(fmus, tmp_path, name, kind, tol, rtol,
     run = RUNS[name]
     ref = reference(tmp_path, run)
     result = simulate_fmu(
-        fmus[run["model"], fmi],
+        fmus[run.get("fmu", run["model"]), fmi],
         fmi_type=kind,
         start_values=run["start"],
         output_interval=0.01,

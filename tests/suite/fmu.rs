@@ -23,9 +23,15 @@ fn set(inst: &mut Instance, name: &str, value: f64) {
     inst.set(v, ty, value).unwrap();
 }
 
+/// The default vehicle's setup at β = 0.01 (the S1 runs').
+fn setup_at_beta_001() -> dicycle::sim::Setup {
+    let spec = ScenarioSpec::new().set("input.beta", "0.01");
+    spec.resolve().unwrap().setup().unwrap()
+}
+
 /// The README's S1 run: θ0 = 0.24, β = 0.01, F = 294.4 N, rule `handlebar`.
 fn s1_instance() -> Instance {
-    let f = fmu::describe("nonlinear", None).unwrap();
+    let f = fmu::describe("nonlinear", None, "force").unwrap();
     let mut inst = Instance::new(f, std::env::temp_dir());
     set(&mut inst, "theta", 0.24);
     set(&mut inst, "input.beta", 0.01);
@@ -78,12 +84,7 @@ fn fmu_model_exchange_gives_the_models_rates_and_fall_margins() {
     let y = [0.3, -0.5, 0.2, 0.7];
     inst.set_states(&y).unwrap();
     let d = inst.derivatives().unwrap();
-    let setup = ScenarioSpec::new()
-        .set("input.beta", "0.01")
-        .resolve()
-        .unwrap()
-        .setup()
-        .unwrap();
+    let setup = setup_at_beta_001();
     let want = Nonlinear::new(&setup.planar).rates_thrust(&State::<4>::from(y), 294.4);
     assert_eq!(d.to_vec(), want.as_slice().to_vec());
     let der = vr(&inst, "der(thetadot)");
@@ -109,7 +110,7 @@ fn fmu_model_exchange_gives_the_models_rates_and_fall_margins() {
 
 #[test]
 fn fmu_refuses_bad_values_and_late_parameters() {
-    let f = fmu::describe("nonlinear", None).unwrap();
+    let f = fmu::describe("nonlinear", None, "force").unwrap();
     let mut inst = Instance::new(f, std::env::temp_dir());
     let mass = vr(&inst, "vehicle.user_mass");
     assert!(
@@ -156,7 +157,7 @@ fn fmu_refuses_bad_values_and_late_parameters() {
 #[test]
 fn fmu_variables_come_from_the_key_registry() {
     use dicycle::scenario::keys::{Group, KEYS};
-    let f = fmu::describe("linear", None).unwrap();
+    let f = fmu::describe("linear", None, "force").unwrap();
     let xml = model_description_with_token(&f, Fmi::Two);
     for k in KEYS.iter().filter(|k| k.group == Group::Vehicle) {
         assert!(xml.contains(&format!("name=\"{}\"", k.name)), "{}", k.name);
@@ -164,10 +165,10 @@ fn fmu_variables_come_from_the_key_registry() {
     assert!(xml.contains("<Unit name=\"kg.m2\"><BaseUnit kg=\"1\" m=\"2\"/></Unit>"));
     assert!(xml.contains(&format!("guid=\"{}\"", token(&f, Fmi::Two))));
     // The same content, the same token; another FMI version, another.
-    let again = fmu::describe("linear", None).unwrap();
+    let again = fmu::describe("linear", None, "force").unwrap();
     assert_eq!(token(&f, Fmi::Two), token(&again, Fmi::Two));
     assert_ne!(token(&f, Fmi::Two), token(&f, Fmi::Three));
-    let mb = fmu::describe("multibody", None).unwrap();
+    let mb = fmu::describe("multibody", None, "force").unwrap();
     let names: Vec<&str> = mb.variables.iter().map(|v| v.name.as_str()).collect();
     assert!(names.contains(&"parts.wheel1.mass") && names.contains(&"parts.body1.izz"));
     assert!(
@@ -175,7 +176,7 @@ fn fmu_variables_come_from_the_key_registry() {
         "{names:?}"
     );
     let file = "models/analytic-equivalent.toml";
-    let other = fmu::describe("multibody", Some(std::path::Path::new(file))).unwrap();
+    let other = fmu::describe("multibody", Some(std::path::Path::new(file)), "force").unwrap();
     assert_ne!(token(&mb, Fmi::Two), token(&other, Fmi::Two));
     // Every variable's value reference is its place.
     assert!(
@@ -190,7 +191,7 @@ fn fmu_variables_come_from_the_key_registry() {
 #[test]
 fn fmu_multibody_instance_reads_its_resources() {
     let dir = fresh_dir("fmu-resources");
-    let f = fmu::describe("multibody", None).unwrap();
+    let f = fmu::describe("multibody", None, "force").unwrap();
     for (name, text) in dicycle::output::fmu::resources(&f) {
         std::fs::write(dir.join(name), text).unwrap();
     }
@@ -233,6 +234,7 @@ fn export_fmu_names_the_flag_of_bad_input() {
             "--components",
         ),
         (&["--model", "linear", "--fmi", "4"], "--fmi"),
+        (&["--model", "linear", "--drive", "motor"], "--drive"),
         (&["--model", "linear", "--binary", "missing.so"], "--binary"),
         (&["--model", "linear", "--binary", "Cargo.toml"], "--binary"),
     ];
@@ -275,4 +277,90 @@ fn export_fmu_names_the_flag_of_bad_input() {
     dicycle(&args);
     assert_eq!(std::fs::read(out).unwrap(), bytes);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An FMU driven by the hub torque (`export-fmu --drive torque`) on `model`, at the
+/// start θ0, β, τ with the handlebar rule.
+fn torque_instance(model: &str, theta0: f64, beta: f64, torque: f64) -> Instance {
+    let f = fmu::describe(model, None, "torque").unwrap();
+    let names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();
+    assert!(names.contains(&"input.torque") && !names.contains(&"input.force"));
+    let command = f.variables.iter().find(|v| v.role == Role::Command);
+    assert_eq!(command.unwrap().unit, Some("N.m"));
+    // The unit's resources/ folder, as the binary reads it.
+    let dir = fresh_dir(&format!("fmu-torque-{model}"));
+    for (name, text) in dicycle::output::fmu::resources(&f) {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let mut inst = Instance::new(fmu::Fmu::load(&dir).unwrap(), dir);
+    set(&mut inst, "theta", theta0);
+    set(&mut inst, "input.beta", beta);
+    set(&mut inst, "input.torque", torque);
+    set(&mut inst, "stop.rule", 2.0);
+    inst.initialize().unwrap();
+    inst
+}
+
+#[test]
+fn fmu_torque_input_does_the_hub_torques_work_and_steps_as_the_run() {
+    // Model Exchange: along ẏ the energy changes at the torque's power, τ·(ẋ/r − θ̇)
+    // with the reaction on the pitching chassis (docs/model.md, "Hub torque").
+    let (tau, beta) = (40.0, 0.01);
+    let mut inst = torque_instance("nonlinear", 0.24, beta, tau);
+    let y = [0.3, 1.5, 0.2, -0.7];
+    inst.set_states(&y).unwrap();
+    let d = inst.derivatives().unwrap();
+    let setup = setup_at_beta_001();
+    let r = ScenarioSpec::new().resolve().unwrap().vehicle.wheel_radius;
+    let energy = |s: f64| {
+        let p: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + s * b).collect();
+        setup.planar.energy(&State::<4>::from_column_slice(&p))
+    };
+    let h = 1e-6;
+    let rate = (energy(h) - energy(-h)) / (2.0 * h);
+    let power = tau * (y[1] / r - y[3]);
+    assert!(
+        (rate - power).abs() < 1e-6 * power.abs(),
+        "{rate} vs {power}"
+    );
+
+    // Co-Simulation against `dicycle simulate` with the same torque, on both analytic
+    // and multibody models, to the fall.
+    for (model, theta0, beta) in [
+        ("nonlinear", "0.24", 0.01),
+        ("multibody", "15deg", 5f64.to_radians()),
+    ] {
+        let spec = ScenarioSpec::new()
+            .set("model", model)
+            .set("drive.kind", "torque")
+            .set("input.torque", "40")
+            .set("input.beta", &beta.to_string())
+            .set("initial.theta", theta0)
+            .set("stop.rule", "handlebar");
+        let sim = app::simulate(app::Simulate::new(spec.resolve().unwrap()).sampled(true)).unwrap();
+        let samples = sim.samples.unwrap();
+        let theta0 = sim.scenario.initial.theta;
+        let mut inst = torque_instance(model, theta0, beta, tau);
+        let mut worst: f64 = 0.0;
+        for pair in samples.windows(2).take(samples.len() - 2) {
+            inst.do_step(pair[0].t, pair[1].t - pair[0].t).unwrap();
+            for (a, b) in inst.states().iter().zip(pair[1].y.iter()) {
+                worst = worst.max((a - b).abs());
+            }
+            assert!(
+                inst.fallen().is_none(),
+                "{model}: fell early at {}",
+                pair[1].t
+            );
+        }
+        assert!(worst < 1e-7, "{model}: largest state difference {worst:e}");
+        let t = inst.time();
+        inst.do_step(t, 0.05).unwrap();
+        assert_eq!(inst.fallen(), Some(sim.run.end.reason), "{model}");
+        let (y, end) = (inst.states(), &sim.run.end);
+        assert!(
+            (y[0] - end.x).abs() < 1e-7 && (y[2] - end.theta).abs() < 1e-9,
+            "{model}"
+        );
+    }
 }

@@ -128,7 +128,7 @@ impl Instance {
         let v = self.check(vr, ty)?;
         let name = v.name.clone();
         let settable = match v.role {
-            Role::Thrust | Role::Beta => true,
+            Role::Command | Role::Beta => true,
             Role::State(_) | Role::Key(_) | Role::StopRule => self.phase == Phase::Setup,
             _ => false,
         };
@@ -182,7 +182,7 @@ impl Instance {
             .variables
             .iter()
             .position(|v| &v.role == role)
-            .expect("every FMU has the thrust, beta and the states")
+            .expect("every FMU has the drive's command, beta and the states")
     }
 
     fn value(&self, role: &Role) -> f64 {
@@ -212,7 +212,7 @@ impl Instance {
                     "initial.thetadot",
                 ][*i]
                     .to_string(),
-                Role::Thrust => "input.force".into(),
+                Role::Command => v.name.clone(),
                 Role::Beta => "input.beta".into(),
                 Role::Key(k) => k.clone(),
                 Role::StopRule => {
@@ -250,13 +250,14 @@ impl Instance {
         if self.value(&Role::Beta).to_bits() != self.built_beta.to_bits() {
             self.build().map_err(|e| e.to_string())?;
         }
-        let thrust = self.value(&Role::Thrust);
+        // The drive's command (thrust or torque) as the setup's schedule.
+        let command = self.value(&Role::Command);
         let setup = self
             .setup
             .as_mut()
             .ok_or("the model is not initialised yet")?;
         setup.force = Force::Step {
-            value: thrust,
+            value: command,
             t0: 0.0,
         };
         Ok(setup)
@@ -267,8 +268,8 @@ impl Instance {
         if self.fallen.is_some() {
             return Ok([0.0; 4]);
         }
-        let (y, thrust) = (self.y, self.value(&Role::Thrust));
-        let rates = self.current()?.rates_under(&y, thrust);
+        let (y, command) = (self.y, self.value(&Role::Command));
+        let rates = self.current()?.rates_under(&y, command);
         Ok(rates
             .ok_or("the model has no open-loop planar rates")?
             .into())
@@ -322,11 +323,12 @@ impl Instance {
         if self.fallen.is_none() {
             let y = self.y;
             let run = self.current()?.advance(&y, h).map_err(|e| e.to_string())?;
-            self.y = run
-                .end
-                .state
-                .state::<4>()
-                .ok_or("a planar run ends on 4 states")?;
+            // The mechanical state; a hub drive's run carries its energies after it.
+            let end = &run.end.state;
+            if end.len() < 4 {
+                return Err("a planar run ends on at least 4 states".into());
+            }
+            self.y = State::<4>::from_column_slice(&end[..4]);
             if matches!(
                 run.end.reason,
                 EndReason::FellForward | EndReason::FellBackward

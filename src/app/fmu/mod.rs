@@ -19,7 +19,7 @@ use super::Error;
 use crate::model::ModelKind;
 use crate::model::multibody::ComponentFile;
 use crate::model::multibody::file::{SEED_TRANSPORTER, SEED_TRANSPORTER_NAME};
-use crate::scenario::{Scenario, ValidScenario};
+use crate::scenario::{DriveKind, Scenario, ValidScenario};
 use std::path::Path;
 
 /// The scenario file in the FMU's resources/ that its binary builds the model from.
@@ -44,9 +44,11 @@ pub struct Fmu {
 }
 
 /// The FMU of `model` (`linear`, `nonlinear` or `multibody`), the multibody one on
-/// the component file `components` (default: the built-in seed transporter). Bad
-/// input names the flag (`--model`, `--components`).
-pub fn describe(model: &str, components: Option<&Path>) -> Result<Fmu, Error> {
+/// the component file `components` (default: the built-in seed transporter), driven by
+/// `drive`: `force` (the seed's thrust F is the input) or `torque` (the total hub
+/// torque τ is, its reaction on the pitching chassis). Bad input names the flag
+/// (`--model`, `--components`, `--drive`).
+pub fn describe(model: &str, components: Option<&Path>, drive: &str) -> Result<Fmu, Error> {
     let kind = match model {
         "linear" => ModelKind::Linear,
         "nonlinear" => ModelKind::Nonlinear,
@@ -67,6 +69,11 @@ pub fn describe(model: &str, components: Option<&Path>) -> Result<Fmu, Error> {
         }
         (_, None) => None,
     };
+    if !matches!(drive, "force" | "torque") {
+        return Err(Error::input(format!(
+            "--drive: {drive:?} is not one of force, torque"
+        )));
+    }
     if let Some(text) = &components_text {
         let name = components.map_or(SEED_TRANSPORTER_NAME.into(), |p| p.display().to_string());
         // Checked here, so that a bad file is the flag's error, not the binary's.
@@ -79,6 +86,9 @@ pub fn describe(model: &str, components: Option<&Path>) -> Result<Fmu, Error> {
          model = \"{}\"\n",
         kind.name()
     );
+    if drive == "torque" {
+        scenario_text += "drive.kind = \"torque\"\n";
+    }
     // The exporter reads the component file where it is; the binary, from resources/.
     let mut here = scenario_text.clone();
     if let Some(p) = components {
@@ -106,7 +116,11 @@ impl Fmu {
             None => None,
         };
         let model = scenario.model;
-        let identifier = format!("dicycle_{}", model.name());
+        let torque = scenario.drive.kind == DriveKind::Torque;
+        let identifier = match torque {
+            true => format!("dicycle_{}_torque", model.name()),
+            false => format!("dicycle_{}", model.name()),
+        };
         let description = match model {
             ModelKind::Linear => "dicycle: the seed's linear model, eq. (9)-(10)".to_string(),
             ModelKind::Nonlinear => "dicycle: the seed's nonlinear model, eq. (A)-(B)".into(),
@@ -114,6 +128,10 @@ impl Fmu {
                 let name = file.as_ref().map_or("", |f| f.name.as_str());
                 format!("dicycle: the multibody model of the component file {name:?}")
             }
+        };
+        let description = match torque {
+            true => format!("{description}, driven by the hub torque"),
+            false => description,
         };
         Ok(Fmu {
             model,

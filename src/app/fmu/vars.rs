@@ -10,7 +10,7 @@ use crate::model::multibody::ComponentFile;
 use crate::model::multibody::file::Shape;
 use crate::model::plant::PLANAR_CHANNELS;
 use crate::scenario::keys::{Group, KEYS, plain};
-use crate::scenario::{Scenario, StopRule};
+use crate::scenario::{DriveKind, Scenario, StopRule};
 use crate::units::Dim;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,7 +47,8 @@ pub enum Role {
     Lean,
     /// The stop rule's fall margin `i` (0 forward, 1 backward): the event indicators.
     Margin(usize),
-    Thrust,
+    /// The drive's command: the thrust F \[N\] or the total hub torque τ \[N·m\].
+    Command,
     Beta,
     Fallen,
     StopRule,
@@ -103,6 +104,7 @@ pub const UNITS: &[(&str, [i8; 8])] = &[
     ("rad/s", [0, 0, -1, 0, 0, 0, 0, 1]),
     ("rad/s2", [0, 0, -2, 0, 0, 0, 0, 1]),
     ("N", [1, 1, -2, 0, 0, 0, 0, 0]),
+    ("N.m", [1, 2, -2, 0, 0, 0, 0, 0]),
     ("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
     ("kg.m2", [1, 2, 0, 0, 0, 0, 0, 0]),
     ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
@@ -216,17 +218,27 @@ pub fn variables(scenario: &Scenario, components: Option<&ComponentFile>) -> Vec
     }
     let key_doc =
         |name: &str| crate::scenario::keys::find(name).map_or(String::new(), |k| plain(k.doc));
-    let (thrust, beta) = (
-        Some(scenario.input.force.at(0.0)),
-        Some(scenario.input.beta),
-    );
-    let doc = "F: the thrust on the base (seed Table 2)";
+    let beta = Some(scenario.input.beta);
+    let (name, command, unit, doc) = match scenario.drive.kind {
+        DriveKind::Torque => (
+            "input.torque",
+            scenario.input.torque.as_ref().map_or(0.0, |t| t.at(0.0)),
+            "N.m",
+            "tau: the total hub torque of both wheels; its reaction pitches the chassis (drive.stator = chassis, docs/model.md, \"Hub torque\")",
+        ),
+        _ => (
+            "input.force",
+            scenario.input.force.at(0.0),
+            "N",
+            "F: the thrust on the base (seed Table 2)",
+        ),
+    };
     out.push(var(
-        "input.force".into(),
-        Role::Thrust,
+        name.into(),
+        Role::Command,
         Input,
-        thrust,
-        Some("N"),
+        Some(command),
+        Some(unit),
         doc,
     ));
     let doc = key_doc("input.beta");
