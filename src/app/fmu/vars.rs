@@ -219,28 +219,7 @@ pub fn variables(scenario: &Scenario, components: Option<&ComponentFile>) -> Vec
     let key_doc =
         |name: &str| crate::scenario::keys::find(name).map_or(String::new(), |k| plain(k.doc));
     let beta = Some(scenario.input.beta);
-    let (name, command, unit, doc) = match scenario.drive.kind {
-        DriveKind::Torque => (
-            "input.torque",
-            scenario.input.torque.as_ref().map_or(0.0, |t| t.at(0.0)),
-            "N.m",
-            "tau: the total hub torque of both wheels; its reaction pitches the chassis (drive.stator = chassis, docs/model.md, \"Hub torque\")",
-        ),
-        _ => (
-            "input.force",
-            scenario.input.force.at(0.0),
-            "N",
-            "F: the thrust on the base (seed Table 2)",
-        ),
-    };
-    out.push(var(
-        name.into(),
-        Role::Command,
-        Input,
-        Some(command),
-        Some(unit),
-        doc,
-    ));
+    out.push(command(scenario));
     let doc = key_doc("input.beta");
     out.push(var(
         "input.beta".into(),
@@ -293,6 +272,34 @@ pub fn variables(scenario: &Scenario, components: Option<&ComponentFile>) -> Vec
         v.vr = k as u32;
     }
     out
+}
+
+/// The drive's command, the FMU's first input: the thrust F, or with `--drive torque`
+/// the total hub torque τ.
+fn command(scenario: &Scenario) -> Variable {
+    let (name, start, unit, doc) = match scenario.drive.kind {
+        DriveKind::Torque => (
+            "input.torque",
+            scenario.input.torque.as_ref().map_or(0.0, |t| t.at(0.0)),
+            "N.m",
+            "tau: the total hub torque of both wheels; its reaction pitches the chassis (drive.stator = chassis, docs/model.md, \"Hub torque\")",
+        ),
+        _ => (
+            "input.force",
+            scenario.input.force.at(0.0),
+            "N",
+            "F: the thrust on the base (seed Table 2)",
+        ),
+    };
+    let input = Causality::Input;
+    var(
+        name.into(),
+        Role::Command,
+        input,
+        Some(start),
+        Some(unit),
+        doc,
+    )
 }
 
 fn unit_of_channel(unit: &str) -> Option<&'static str> {
