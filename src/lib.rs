@@ -49,6 +49,8 @@ pub mod ode;
 pub mod output;
 pub mod report;
 pub mod scenario;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod sim;
 pub mod study;
 pub mod text;

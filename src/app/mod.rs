@@ -20,6 +20,7 @@ mod control;
 mod ensemble;
 pub mod fmu;
 mod linearize;
+pub mod ride;
 mod simulate;
 mod study;
 
@@ -38,7 +39,7 @@ pub use simulate::{
 };
 pub use study::{
     Optimize, Optimized, Sweep, Swept, TableColumn, bundled_scenario, bundled_scenario_with,
-    bundled_study, load_study, optimize, study_from_text, sweep, variants_table,
+    bundled_study, load_study, optimize, study_from_text, sweep, sweep_until, variants_table,
 };
 
 use crate::scenario::{Scenario, ValidScenario, split_assignment};
@@ -118,6 +119,7 @@ impl From<crate::study::sweep::SweepError> for Error {
         match e {
             SweepError::Input(m) => Error::input(m),
             SweepError::Io(m) => Error::failure(m),
+            SweepError::Cancelled => Error::failure("sweep: cancelled"),
         }
     }
 }

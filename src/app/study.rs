@@ -87,12 +87,26 @@ pub struct Swept {
 /// # Ok::<(), dicycle::error::Error>(())
 /// ```
 pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
+    sweep_with(req, None)
+}
+
+/// [`sweep`], stopped after the block of rows running when `cancel` is set (its rows
+/// are in variants.csv; `--resume` carries on from there): a server's cancellable job.
+pub fn sweep_until(req: Sweep<'_>, cancel: &std::sync::atomic::AtomicBool) -> Result<Swept, Error> {
+    sweep_with(req, Some(cancel))
+}
+
+fn sweep_with(
+    req: Sweep<'_>,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Swept, Error> {
     let started = Instant::now();
     let opts = sweep::Options {
         out: req.out.as_deref(),
         resume: req.resume,
         progress: req.progress,
         keep_rows: req.keep_rows,
+        cancel,
     };
     let summary = sweep::sweep(req.study, &opts)?;
     let elapsed = started.elapsed();

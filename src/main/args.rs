@@ -77,6 +77,12 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  dicycle report --out out/report    # then open out/report/index.html"
     )]
+    /// The web lab: simulate, ride, run studies and read the report in the browser
+    /// (built with `--features serve`; docs/serve.md).
+    #[command(
+        after_help = "Examples:\n  dicycle serve                  # then open http://127.0.0.1:8787/\n  dicycle serve --port 9000 --open --data-dir out/lab"
+    )]
+    Serve(ServeArgs),
     Report {
         /// Output directory.
         #[arg(long, value_name = "DIR", default_value = "report")]
@@ -267,6 +273,37 @@ pub struct InspectArgs {
 pub enum InspectModel {
     Multibody,
     Spatial,
+}
+
+#[derive(clap::Args)]
+pub struct ServeArgs {
+    /// TCP port.
+    #[arg(long, default_value_t = 8787)]
+    pub port: u16,
+    /// Address to listen on; anything but loopback lets others use it.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// Open the lab in the default browser.
+    #[arg(long)]
+    pub open: bool,
+    /// Sweep jobs and the generated report [default: the user's data folder, dicycle/].
+    #[arg(long, value_name = "DIR")]
+    pub data_dir: Option<PathBuf>,
+    /// Largest request body, bytes.
+    #[arg(long, value_name = "BYTES", default_value_t = 1 << 20)]
+    pub max_body: usize,
+    /// Longest stop.t_end a request may ask for, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
+    pub max_t_end: f64,
+    /// Most output samples of one simulate (t_end / output.dt).
+    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    pub max_samples: u64,
+    /// Most variants of one sweep job.
+    #[arg(long, value_name = "N", default_value_t = 100_000)]
+    pub max_variants: u64,
+    /// Most sweep or optimize jobs at once (rides: four times this).
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub max_jobs: usize,
 }
 
 #[derive(clap::Args)]

@@ -23,6 +23,7 @@ pub fn run(cli: Cli) -> Result<String, Error> {
         },
         Command::Inspect(a) => inspect(a),
         Command::Report { out } => report(&out),
+        Command::Serve(a) => serve(a),
         Command::Linearize(a) => linearize(a),
         Command::ExportFmu(a) => export_fmu(a),
         Command::Keys { markdown } => Ok(match markdown {
@@ -273,6 +274,33 @@ fn inspect(a: InspectArgs) -> Result<String, Error> {
         Format::Json => pretty(&output::multibody::inspect_json(&m.source, &m.tree)),
         Format::Table | Format::Csv => output::multibody::inspect_table(&m.source, &m.tree),
     })
+}
+
+#[cfg(feature = "serve")]
+fn serve(a: ServeArgs) -> Result<String, Error> {
+    let limits = dicycle::serve::Limits {
+        max_body: a.max_body,
+        max_t_end: a.max_t_end,
+        max_samples: a.max_samples,
+        max_variants: a.max_variants,
+        max_jobs: a.max_jobs,
+    };
+    let config = dicycle::serve::Config {
+        bind: a.bind,
+        port: a.port,
+        open: a.open,
+        data_dir: a.data_dir,
+        limits,
+    };
+    dicycle::serve::run(config)?;
+    Ok(String::new())
+}
+
+#[cfg(not(feature = "serve"))]
+fn serve(_: ServeArgs) -> Result<String, Error> {
+    Err(Error::input(
+        "serve: this dicycle was built without the web server; build it with: cargo install --path . --features serve",
+    ))
 }
 
 fn report(out: &Path) -> Result<String, Error> {

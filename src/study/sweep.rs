@@ -29,6 +29,9 @@ pub enum SweepError {
     /// Failure while running (I/O): exit status 1.
     #[error("{0}")]
     Io(String),
+    /// Stopped by [`Options::cancel`] after a block of rows (all written).
+    #[error("sweep: cancelled")]
+    Cancelled,
 }
 
 #[derive(Clone, Copy)]
@@ -40,6 +43,21 @@ pub struct Options<'a> {
     /// Keep every round's rows in memory ([`Round::rows`]): for a front-end that hands
     /// them on as a table (the Python package) rather than reading variants.csv.
     pub keep_rows: bool,
+    /// Set (by another thread) to stop after the current block; its rows are written.
+    pub cancel: Option<&'a std::sync::atomic::AtomicBool>,
+}
+
+/// Stops the sweep after a block once its flag is set: the last sink of a round, so
+/// the block's rows are in the file first.
+struct CancelSink<'a>(&'a std::sync::atomic::AtomicBool);
+
+impl RowSink for CancelSink<'_> {
+    fn put(&mut self, _rows: &[Row]) -> Result<(), SweepError> {
+        match self.0.load(std::sync::atomic::Ordering::Relaxed) {
+            true => Err(SweepError::Cancelled),
+            false => Ok(()),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
@@ -299,6 +317,10 @@ fn run_round(
     let mut kept = MemorySink::default();
     if opts.keep_rows {
         sinks.push(&mut kept);
+    }
+    let mut cancel = opts.cancel.map(CancelSink);
+    if let Some(c) = cancel.as_mut() {
+        sinks.push(c);
     }
     stream(study, start, &mut sinks)?;
     Ok(Round {

@@ -21,6 +21,9 @@ const ROOMS: &[&[&str]] = &[
     &["app"],
     &["output"],
     &["report"],
+    // The web server (the `serve` feature): a front-end over app and output (and the
+    // report it serves); nothing names it.
+    &["serve"],
 ];
 
 /// Files and functions over the limits that are still to be split (issue 12). The

@@ -23,6 +23,7 @@ mod kill;
 mod layers;
 mod limits;
 mod linearize;
+mod live_ride;
 mod lqr;
 mod margins;
 mod max_speed;

@@ -1,0 +1,272 @@
+//! The ride over a WebSocket: the client's commands in, a frame of the live run out at
+//! 60 Hz, simulated time paced by the wall clock times the speed factor (docs/serve.md,
+//! "The ride").
+
+use super::Shared;
+use super::error::ApiError;
+use super::request::{self, ScenarioReq};
+use crate::app::ride::{Frame, Ride};
+use crate::control::SPEED_LIMIT;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{Query, State};
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+
+const FRAME: f64 = 1.0 / 60.0;
+
+/// `?bundled=NAME`: the scenario to ride (else the defaults).
+#[derive(Debug, Deserialize)]
+pub struct RideQuery {
+    pub bundled: Option<String>,
+}
+
+/// What a client sends (docs/serve.md, "Client → server").
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+enum ClientMsg {
+    Start {
+        scenario: Option<ScenarioReq>,
+    },
+    Command {
+        lean: Option<f64>,
+        target_speed: Option<f64>,
+    },
+    Steer {
+        value: f64,
+    },
+    Push {
+        force: Option<f64>,
+        duration: Option<f64>,
+    },
+    Pause {
+        paused: bool,
+    },
+    Step,
+    Speed {
+        factor: f64,
+    },
+    Reset,
+}
+
+/// Whether `origin` is this server's own page: the same host and port as the request's
+/// `Host`, or loopback names for a loopback bind.
+fn origin_ok(headers: &HeaderMap) -> bool {
+    let Some(origin) = headers.get("origin").and_then(|o| o.to_str().ok()) else {
+        return true;
+    };
+    let host = headers
+        .get("host")
+        .and_then(|h| h.to_str().ok())
+        .unwrap_or("");
+    let rest = origin
+        .strip_prefix("http://")
+        .or_else(|| origin.strip_prefix("https://"));
+    rest.is_some_and(|r| !host.is_empty() && r == host)
+}
+
+/// The ride's WebSocket upgrade; 403 unless the Origin is this server's.
+#[utoipa::path(get, path = "/api/ride", params(("bundled" = Option<String>, Query, description = "a bundled scenario")),
+    responses((status = 101, description = "the ride's WebSocket"), (status = 403, body = super::error::ErrorBody)))]
+pub async fn upgrade(
+    State(s): State<Shared>,
+    Query(q): Query<RideQuery>,
+    headers: HeaderMap,
+    ws: WebSocketUpgrade,
+) -> Response {
+    if !origin_ok(&headers) {
+        return ApiError::new(
+            StatusCode::FORBIDDEN,
+            "bad_input",
+            "origin",
+            "origin: the ride is open to this server's own page only",
+        )
+        .into_response();
+    }
+    let Ok(slot) = s.ride_slot() else {
+        return ApiError::limit(
+            StatusCode::TOO_MANY_REQUESTS,
+            "max-jobs",
+            "too many rides at once (4 per --max-jobs)",
+        )
+        .into_response();
+    };
+    let req = ScenarioReq {
+        bundled: q.bundled,
+        ..Default::default()
+    };
+    ws.on_upgrade(move |socket| async move {
+        let _slot = slot;
+        session(socket, s, req).await;
+    })
+}
+
+fn build(s: &Shared, req: &ScenarioReq) -> Result<Ride, ApiError> {
+    let sc = request::scenario(req, &s.limits)?;
+    Ok(Ride::new(&sc)?)
+}
+
+fn hello(ride: &Ride) -> Value {
+    let setup = ride.setup();
+    let (fwd, back) = ride.limits();
+    json!({
+        "type": "hello", "model": setup.model.name(), "dt": FRAME, "speed_limit": SPEED_LIMIT,
+        "governed": [fwd, back],
+        "channels": ["x", "xdot", "theta", "thetadot"],
+        "units": {"t": "s", "x": "m", "xdot": "m/s", "theta": "rad", "thetadot": "rad/s",
+                  "speed": "m/s", "lean": "rad", "current": "A", "force": "N"},
+        "bodies": [],
+    })
+}
+
+fn frame_json(f: &Frame, wall: f64, paused: bool, factor: f64) -> Value {
+    json!({
+        "type": "frame", "t": f.t, "wall": wall, "state": &f.state[..], "speed": f.speed, "lean": f.lean,
+        "force": f.force, "current": f.current, "target_speed": f.target_speed,
+        "governed_speed": f.governed_speed, "saturated": f.saturated, "at_speed_limit": f.at_speed_limit,
+        "paused": paused, "factor": factor,
+        "pose": {"x": f.state[0], "y": 0.0, "psi": 0.0, "theta": f.state[2], "bodies": []},
+    })
+}
+
+fn error_json(e: &ApiError) -> Value {
+    json!({"type": "error", "error": e.info})
+}
+
+async fn send(socket: &mut WebSocket, v: &Value) -> bool {
+    socket
+        .send(Message::Text(v.to_string().into()))
+        .await
+        .is_ok()
+}
+
+struct Live {
+    ride: Ride,
+    paused: bool,
+    factor: f64,
+    /// Frames asked for while paused.
+    steps: u32,
+    ended_sent: bool,
+}
+
+/// Applies one client message; an error goes back to the client, the session stays.
+fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiError> {
+    let msg: ClientMsg =
+        serde_json::from_str(text).map_err(|e| ApiError::bad("type", format!("message: {e}")))?;
+    match msg {
+        ClientMsg::Start { scenario } => {
+            live.ride = build(s, &scenario.unwrap_or_default())?;
+            live.ended_sent = false;
+            return Ok(Some(hello(&live.ride)));
+        }
+        ClientMsg::Command { lean, target_speed } => {
+            let v = match (lean, target_speed) {
+                (Some(l), None) if (-1.0..=1.0).contains(&l) => l * SPEED_LIMIT,
+                (None, Some(v)) if v.is_finite() => v,
+                _ => {
+                    return Err(ApiError::bad(
+                        "lean",
+                        "command: give lean in [-1, 1] or a finite target_speed",
+                    ));
+                }
+            };
+            live.ride.command(v);
+        }
+        // The planar models do not turn: steering is for the spatial model.
+        ClientMsg::Steer { value } if !(-1.0..=1.0).contains(&value) => {
+            return Err(ApiError::bad("value", "steer: value must be in [-1, 1]"));
+        }
+        ClientMsg::Steer { .. } => {}
+        ClientMsg::Push { force, duration } => {
+            let (f, d) = (force.unwrap_or(150.0), duration.unwrap_or(0.2));
+            if !(f.is_finite() && f.abs() <= 5000.0 && d > 0.0 && d <= 5.0) {
+                return Err(ApiError::bad(
+                    "force",
+                    "push: |force| at most 5000 N, duration in (0, 5] s",
+                ));
+            }
+            live.ride.push(f, d);
+        }
+        ClientMsg::Pause { paused } => live.paused = paused,
+        ClientMsg::Step => live.steps += 1,
+        ClientMsg::Speed { factor } => {
+            if !(0.25..=2.0).contains(&factor) {
+                return Err(ApiError::bad(
+                    "factor",
+                    format!("speed: factor = {factor}: must be in [0.25, 2]"),
+                ));
+            }
+            live.factor = factor;
+        }
+        ClientMsg::Reset => {
+            live.ride.reset();
+            live.ended_sent = false;
+        }
+    }
+    Ok(None)
+}
+
+async fn session(mut socket: WebSocket, s: Shared, req: ScenarioReq) {
+    let ride = match build(&s, &req) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = send(&mut socket, &error_json(&e)).await;
+            return;
+        }
+    };
+    if !send(&mut socket, &hello(&ride)).await {
+        return;
+    }
+    let mut live = Live {
+        ride,
+        paused: false,
+        factor: 1.0,
+        steps: 0,
+        ended_sent: false,
+    };
+    let started = Instant::now();
+    let mut last = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_secs_f64(FRAME));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    loop {
+        tokio::select! {
+            msg = socket.recv() => match msg {
+                Some(Ok(Message::Text(t))) => match apply(&s, &mut live, t.as_str()) {
+                    Ok(Some(v)) => if !send(&mut socket, &v).await { return },
+                    Ok(None) => {}
+                    Err(e) => if !send(&mut socket, &error_json(&e)).await { return },
+                },
+                Some(Ok(Message::Close(_))) | None | Some(Err(_)) => return,
+                Some(Ok(_)) => {}
+            },
+            _ = tick.tick() => {
+                let now = Instant::now();
+                let wall = now.duration_since(last).as_secs_f64();
+                last = now;
+                let dt = match (live.paused, live.steps) {
+                    (false, _) => wall * live.factor,
+                    (true, 0) => 0.0,
+                    (true, _) => { live.steps -= 1; FRAME }
+                };
+                let frame = match live.ride.step(dt) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        let _ = send(&mut socket, &error_json(&ApiError::from_app(e, "ride"))).await;
+                        return;
+                    }
+                };
+                let v = frame_json(&frame, started.elapsed().as_secs_f64(), live.paused, live.factor);
+                if !send(&mut socket, &v).await { return }
+                if let (Some(reason), false) = (frame.ended, live.ended_sent) {
+                    live.ended_sent = true;
+                    live.paused = true;
+                    let end = json!({"type": "end", "t": frame.t, "reason": reason.name(),
+                        "message": format!("the ride ended at t = {:.2} s: {}", frame.t, reason.name().replace('_', " "))});
+                    if !send(&mut socket, &end).await { return }
+                }
+            }
+        }
+    }
+}
