@@ -4,7 +4,7 @@
 //! in-process solve time of the same scenario. Run by tools/serve-load.sh:
 //! `cargo run --release --features serve --example serve_load -- ADDR [CLIENTS] [SECONDS]`.
 
-#[path = "../tests/serve_support/mod.rs"]
+#[path = "../tests/serve_support/client.rs"]
 mod serve_support;
 
 use dicycle::app::{self, ScenarioSpec};

@@ -26,11 +26,12 @@ done
 url="$(sed -n 's|^dicycle serve: \(http://.*\)/$|\1|p' "$target/serve-fuzz.url")"
 count="target/serve-fuzz.count"
 rm -f "$count"
+rc=0
 SERVE_FUZZ_COUNT="$count" PYTHONPATH=. SCHEMATHESIS_HOOKS=tools.serve_fuzz_checks \
     "$venv/bin/st" run "$url/api/openapi.json" --url "$url" \
-    --checks not_a_server_error,status_code_conformance,content_type_conformance \
+    --checks not_a_server_error,status_code_conformance,content_type_conformance,error_body \
     --exclude-path /api/ride --exclude-path-regex 'events$' --workers 2 \
-    --max-examples 300 --phases examples,coverage,fuzzing "$@"
+    --max-examples 300 --phases examples,coverage,fuzzing "$@" || rc=$?
 n="$(wc -l < "$count")"
 echo "serve-fuzz: $n requests; by status:"
 sort "$count" | uniq -c
@@ -38,3 +39,4 @@ if [ "$n" -lt 2000 ]; then
     echo "serve-fuzz: fewer than 2,000 requests" >&2
     exit 1
 fi
+exit "$rc"

@@ -90,7 +90,7 @@ pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
     sweep_with(req, None)
 }
 
-/// [`sweep`], stopped after the block of rows running when `cancel` is set (its rows
+/// [`sweep()`], stopped after the block of rows running when `cancel` is set (its rows
 /// are in variants.csv; `--resume` carries on from there): a server's cancellable job.
 pub fn sweep_until(req: Sweep<'_>, cancel: &std::sync::atomic::AtomicBool) -> Result<Swept, Error> {
     sweep_with(req, Some(cancel))

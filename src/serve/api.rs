@@ -183,7 +183,7 @@ fn run_sim(s: &Shared, req: &ScenarioReq, sampled: bool) -> Result<Sim, ApiError
 /// Simulates a scenario: the summary `dicycle simulate --format json` prints, the
 /// trajectory as columns with units, and the resolved scenario.
 #[utoipa::path(post, path = "/api/simulate", request_body = SimulateRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody), (status = 413, body = ErrorBody),
+    responses((status = 415, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody), (status = 413, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 500, body = ErrorBody)))]
 pub async fn simulate(
     State(s): State<Shared>,
@@ -210,7 +210,7 @@ pub async fn simulate(
 
 /// The exact trajectory.csv and scenario.toml `dicycle simulate --out` writes.
 #[utoipa::path(post, path = "/api/simulate/files", request_body = ScenarioRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 500, body = ErrorBody), (status = 415, body = ErrorBody), (status = 413, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn simulate_files(
     State(s): State<Shared>,
     ApiJson(req): ApiJson<ScenarioRequest>,
@@ -228,13 +228,10 @@ pub async fn simulate_files(
 
 /// A, B, eigenvalues and trim, as `dicycle linearize --format json`.
 #[utoipa::path(post, path = "/api/linearize", request_body = ScenarioRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody)))]
-pub async fn linearize(
-    State(s): State<Shared>,
-    ApiJson(req): ApiJson<ScenarioRequest>,
-) -> Result<Json<Value>, ApiError> {
+    responses((status = 500, body = ErrorBody), (status = 422, body = ErrorBody), (status = 415, body = ErrorBody), (status = 413, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody)))]
+pub async fn linearize(ApiJson(req): ApiJson<ScenarioRequest>) -> Result<Json<Value>, ApiError> {
     blocking(move || {
-        let sc = request::scenario(&req.scenario, &s.limits)?;
+        let sc = request::scenario_only(&req.scenario)?;
         if sc.model == crate::model::ModelKind::Spatial {
             let (p, l) = app::linearize_spatial(&sc)?;
             return Ok(Json(output::spatial::linearize_json(&p, &l)));
@@ -261,11 +258,8 @@ pub struct InspectRequest {
 
 /// Every body, the merged links and the lumped planar equivalent, as `dicycle inspect --format json`.
 #[utoipa::path(post, path = "/api/inspect", request_body = InspectRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody)))]
-pub async fn inspect(
-    State(s): State<Shared>,
-    ApiJson(req): ApiJson<InspectRequest>,
-) -> Result<Json<Value>, ApiError> {
+    responses((status = 500, body = ErrorBody), (status = 422, body = ErrorBody), (status = 415, body = ErrorBody), (status = 413, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody)))]
+pub async fn inspect(ApiJson(req): ApiJson<InspectRequest>) -> Result<Json<Value>, ApiError> {
     blocking(move || {
         for k in req.set.keys() {
             if !(k.starts_with("parts.") || k == "input.beta") {
@@ -286,7 +280,7 @@ pub async fn inspect(
             components: req.components.clone(),
             ..Default::default()
         };
-        let sc = request::scenario(&sreq, &s.limits)?;
+        let sc = request::scenario_only(&sreq)?;
         let source = sc
             .components
             .clone()
@@ -304,13 +298,10 @@ pub async fn inspect(
 
 /// K, P and the closed-loop poles, as `dicycle control design --format json`.
 #[utoipa::path(post, path = "/api/control/design", request_body = ScenarioRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody)))]
-pub async fn design(
-    State(s): State<Shared>,
-    ApiJson(req): ApiJson<ScenarioRequest>,
-) -> Result<Json<Value>, ApiError> {
+    responses((status = 500, body = ErrorBody), (status = 422, body = ErrorBody), (status = 415, body = ErrorBody), (status = 413, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody)))]
+pub async fn design(ApiJson(req): ApiJson<ScenarioRequest>) -> Result<Json<Value>, ApiError> {
     blocking(move || {
-        let sc = request::scenario(&req.scenario, &s.limits)?;
+        let sc = request::scenario_only(&req.scenario)?;
         Ok(Json(output::control::design_json(&app::design(&sc)?)))
     })
     .await
@@ -328,7 +319,7 @@ pub struct OptimizeRequest {
 /// A pattern search from the grid's best, as `dicycle optimize --format json`; one of
 /// the `--max-jobs` slots while it runs.
 #[utoipa::path(post, path = "/api/optimize", request_body = OptimizeRequest,
-    responses((status = 200, body = Object), (status = 400, body = ErrorBody), (status = 429, body = ErrorBody)))]
+    responses((status = 500, body = ErrorBody), (status = 422, body = ErrorBody), (status = 415, body = ErrorBody), (status = 413, body = ErrorBody), (status = 200, body = Object), (status = 400, body = ErrorBody), (status = 429, body = ErrorBody)))]
 pub async fn optimize(
     State(s): State<Shared>,
     ApiJson(req): ApiJson<OptimizeRequest>,

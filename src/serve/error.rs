@@ -59,7 +59,8 @@ impl ApiError {
             status,
             info: ErrorInfo {
                 kind,
-                key: key.into(),
+                // Every error names something: an empty key from the client is the body's.
+                key: if key.is_empty() { "body" } else { key }.into(),
                 message: crate::error::one_line(&message.into()),
             },
         }

@@ -178,7 +178,7 @@ fn run(job: &Job, study: &crate::study::Study, resume: bool) {
 
 /// Starts a sweep job.
 #[utoipa::path(post, path = "/api/jobs", request_body = StudyReq,
-    responses((status = 201, body = JobStatus), (status = 400, body = ErrorBody), (status = 422, body = ErrorBody), (status = 429, body = ErrorBody)))]
+    responses((status = 201, body = JobStatus), (status = 400, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody), (status = 429, body = ErrorBody), (status = 500, body = ErrorBody)))]
 pub async fn create(
     State(s): State<Shared>,
     ApiJson(req): ApiJson<StudyReq>,
@@ -282,7 +282,7 @@ fn new_rows(path: &std::path::Path, header: &mut Vec<String>, skip: usize) -> (V
     let Some(end) = bytes.iter().rposition(|b| *b == b'\n') else {
         return (vec![], skip);
     };
-    if end + 1 <= skip {
+    if end < skip {
         return (vec![], skip);
     }
     let text = String::from_utf8_lossy(&bytes[skip..=end]);

@@ -75,6 +75,9 @@ fn value_text(key: &str, v: &Value) -> Result<String, ApiError> {
 fn sets(set: &Map<String, Value>) -> Result<Vec<(String, String)>, ApiError> {
     let mut out = Vec::with_capacity(set.len());
     for (k, v) in set {
+        if k.is_empty() {
+            return Err(ApiError::bad("set", "set: an empty key"));
+        }
         if FILE_KEYS
             .iter()
             .any(|f| k == f || k.ends_with(&format!(".{f}")))
@@ -165,8 +168,16 @@ fn components_text(req: &ComponentsReq) -> Result<(String, String), ApiError> {
     }
 }
 
-/// The scenario of a request, validated, within the limits.
+/// The scenario of a request that runs it, validated, within the limits.
 pub fn scenario(req: &ScenarioReq, limits: &Limits) -> Result<ValidScenario, ApiError> {
+    let valid = scenario_only(req)?;
+    within(&valid, limits)?;
+    Ok(valid)
+}
+
+/// The scenario of a request that does not run it (linearize, inspect, design): no limit
+/// on its t_end.
+pub fn scenario_only(req: &ScenarioReq) -> Result<ValidScenario, ApiError> {
     let text = match (&req.bundled, &req.toml) {
         (Some(name), None) => bundled_text("bundled", name, bundled::SCENARIOS)?.to_string(),
         (None, Some(t)) => t.clone(),
@@ -195,14 +206,14 @@ pub fn scenario(req: &ScenarioReq, limits: &Limits) -> Result<ValidScenario, Api
         let s: Scenario = valid.into_scenario();
         valid = s.with_components_text(&name, &text)?.validated()?;
     }
-    within(&valid, limits)?;
     Ok(valid)
 }
 
 /// `stop.t_end` and the samples it asks for, against the limits.
 pub fn within(s: &Scenario, limits: &Limits) -> Result<(), ApiError> {
     let t_end = s.stop.t_end;
-    if !(t_end <= limits.max_t_end) {
+    // A valid scenario's t_end and dt are finite and positive.
+    if t_end > limits.max_t_end {
         return Err(ApiError::limit(
             StatusCode::UNPROCESSABLE_ENTITY,
             "max-t-end",
@@ -213,7 +224,7 @@ pub fn within(s: &Scenario, limits: &Limits) -> Result<(), ApiError> {
         ));
     }
     let samples = t_end / s.output.dt;
-    if !(samples <= limits.max_samples as f64) {
+    if samples > limits.max_samples as f64 {
         return Err(ApiError::limit(
             StatusCode::UNPROCESSABLE_ENTITY,
             "max-samples",
