@@ -77,17 +77,17 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  dicycle report --out out/report    # then open out/report/index.html"
     )]
+    Report {
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "report")]
+        out: PathBuf,
+    },
     /// The web lab: simulate, ride, run studies and read the report in the browser
     /// (built with `--features serve`; docs/serve.md).
     #[command(
         after_help = "Examples:\n  dicycle serve                  # then open http://127.0.0.1:8787/\n  dicycle serve --port 9000 --open --data-dir out/lab"
     )]
     Serve(ServeArgs),
-    Report {
-        /// Output directory.
-        #[arg(long, value_name = "DIR", default_value = "report")]
-        out: PathBuf,
-    },
     /// The linear model's state-space form, eigenvalues and trim (--numeric: by finite
     /// differences; --margins, --bode: the LQR loop's margins and Bode plot).
     #[command(
