@@ -63,18 +63,24 @@ fn frames_equal_one_run() {
     }
 }
 
-/// A hard push forward with no command: the rider is pushed off and the controller brings
-/// the transporter back to rest; a far harder one ends the ride with a fall.
+/// A push forward with no command: the controller brings the transporter back to rest at
+/// the reference (x = 0) within 30 s; a far harder one ends the ride with a fall.
 #[test]
 fn push_recovers_or_falls() {
     let mut r = ride(&[]);
     r.push(100.0, 0.2);
     let mut f = r.step(FRAME).expect("steps");
-    for _ in 0..(8.0 / FRAME) as usize {
+    let mut moved = 0.0f64;
+    for _ in 0..(30.0 / FRAME) as usize {
         f = r.step(FRAME).expect("steps");
+        moved = moved.max(f.state[0].abs());
     }
     assert_eq!(f.ended, None);
-    assert!(f.speed.abs() < 0.05 && f.lean.abs() < 0.01, "{f:?}");
+    assert!(moved > 0.05, "the push moved it {moved} m");
+    assert!(
+        f.speed.abs() < 0.02 && f.lean.abs() < 0.01 && f.state[0].abs() < 0.05,
+        "{f:?}"
+    );
     let mut r = ride(&[("control.force_limit", "200")]);
     r.push(3000.0, 0.5);
     let ended = (0..600).find_map(|_| r.step(FRAME).expect("steps").ended);
