@@ -1,0 +1,58 @@
+//! A `dicycle serve` process for the tests, and the client (`client.rs`).
+
+#![allow(dead_code)]
+
+mod client;
+pub use client::*;
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+pub struct Server {
+    pub child: Child,
+    pub addr: String,
+    pub data: PathBuf,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+pub fn data_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("serve-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Starts `dicycle serve --port 0 --data-dir DATA ARGS` and reads its URL.
+pub fn start(data: &Path, args: &[&str]) -> Server {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dicycle"))
+        .args(["serve", "--port", "0", "--data-dir"])
+        .arg(data)
+        .args(args)
+        .current_dir(env!("CARGO_TARGET_TMPDIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn dicycle serve");
+    let mut line = String::new();
+    let out = child.stdout.take().expect("stdout");
+    BufReader::new(out)
+        .read_line(&mut line)
+        .expect("the URL line");
+    let addr = line
+        .trim()
+        .strip_prefix("dicycle serve: http://")
+        .and_then(|a| a.strip_suffix('/'))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    Server {
+        child,
+        addr,
+        data: data.to_path_buf(),
+    }
+}
