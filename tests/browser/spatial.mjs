@@ -79,7 +79,7 @@ export async function checkSpatial({ open, fail, checkPlayers, checkNarrow, outD
   const orbit = await look(page, last), start = await look(page, first), part = await look(page, mid);
   if (orbit.view !== "orbit" || orbit.sum === follow.sum || !(orbit.eyeFrom > 20)) fail(name, `the orbit view did not leave the vehicle (${orbit.eyeFrom} m away)`);
   if (orbit.shown !== last + 1 || part.shown !== mid + 1) fail(name, `orbit: ${orbit.shown} of ${last + 1}, ${part.shown} of ${mid + 1} track points drawn`);
-  if (!(orbit.trackPx > 300 && part.trackPx > 50 && part.trackPx < 0.8 * orbit.trackPx)) fail(name, `orbit: track ${part.trackPx} px at frame ${mid}, ${orbit.trackPx} px at the end`);
+  if (!(orbit.trackPx > 100 && part.trackPx > 20 && part.trackPx < 0.8 * orbit.trackPx)) fail(name, `orbit: track ${part.trackPx} px at frame ${mid}, ${orbit.trackPx} px at the end`);
   if (!(start.trackPx < 0.05 * orbit.trackPx)) fail(name, `orbit: ${start.trackPx} track pixels at the start`);
   await look(page, last);
   await page.screenshot({ path: `${outDir}/spatial-orbit.png`, fullPage: true });

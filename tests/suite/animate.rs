@@ -114,8 +114,13 @@ fn multibody_animation_carries_the_runs_samples_and_the_trees_poses() {
         }
     }
     assert_eq!(data["bodies"].as_array().unwrap().len(), 9);
-    // Self-contained: the player and styles are inline, nothing is fetched.
-    assert!(html.contains("function Player("), "player script embedded");
+    // Self-contained: the viewer and styles are inline, nothing is fetched (three.js's own
+    // comments cite web pages, so its inline modules are left out of the search).
+    assert!(
+        html.contains("export class Viewer"),
+        "viewer script embedded"
+    );
+    let html = crate::common::without_vendored(&html);
     for bad in ["http://", "https://", "<script src", "<link "] {
         assert!(!html.contains(bad), "{bad}");
     }

@@ -118,3 +118,15 @@ pub fn scenario_with(
         .collect();
     dicycle::scenario::Scenario::resolve(file.map(std::path::Path::new), &sets).unwrap()
 }
+
+/// A page without the vendored modules it carries inline (`<script type="text/plain"
+/// data-module="vendor/…">`, three.js, whose comments cite web pages).
+pub fn without_vendored(html: &str) -> String {
+    let mut out = String::new();
+    let mut rest = html;
+    while let Some(i) = rest.find("data-module=\"vendor/") {
+        out += &rest[..i];
+        rest = rest[i..].find("</script>").map_or("", |j| &rest[i + j..]);
+    }
+    out + rest
+}

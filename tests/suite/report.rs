@@ -132,8 +132,9 @@ fn report_tables_show_the_runs_json_and_the_page_is_deterministic() {
         figures += 1;
     }
     assert!(figures >= 10, "{figures} figures");
+    let page = crate::common::without_vendored(&html);
     for bad in ["http://", "https://", "//cdn", "<link "] {
-        assert!(!html.contains(bad), "the page references {bad}");
+        assert!(!page.contains(bad), "the page references {bad}");
     }
     // Every section says its model, parameters, stop rule and command.
     let sections = html.matches("<section ").count();
