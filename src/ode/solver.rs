@@ -92,27 +92,46 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
         (v.component_div(sk).norm_squared() / N as f64).sqrt()
     }
 
-    // Hairer & Wanner, Solving ODEs I, Sec. II.4.
+    // Hairer & Wanner, Solving ODEs I, Sec. II.4 (DOPRI5's `hinit`), with its cap of
+    // 100·h0 on the result revisited. h0 = 0.01·|y0|/|f0| comes from the state's own
+    // scale, and a state that starts at rest (x = ẋ = θ̇ = 0) has the scale atol in
+    // those components while their derivatives are not small: h0 is then tiny
+    // (2.8e-6 s on the seed's optimum at rtol 1e-6) and the cap, not the error, picks
+    // the first step. Where the cap binds, the second-derivative estimate is redone from
+    // 100·h0 (one evaluation each time, up to [`INITIAL_STEP_PASSES`]), so that the
+    // first step is the one the error estimate asks for.
     fn initial_step(&mut self) -> f64 {
         let (t0, y0, f0) = (self.t, self.y, self.f);
         let sk = self.scale(&y0, &y0);
         let d0 = Self::rms(&y0, &sk);
         let d1 = Self::rms(&f0, &sk);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
             1e-6
         } else {
             0.01 * d0 / d1
         };
-        let y1 = y0 + f0 * h0;
-        let f1 = self.eval(t0 + h0, &y1);
-        let d2 = Self::rms(&(f1 - f0), &sk) / h0;
-        let dm = d1.max(d2);
-        let h1 = if dm <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / dm).powf(1.0 / f64::from(R::TABLEAU.order))
-        };
-        (100.0 * h0).min(h1).min(self.opts.h_max)
+        let mut h = h0;
+        for pass in 0..INITIAL_STEP_PASSES {
+            let y1 = y0 + f0 * h0;
+            let f1 = self.eval(t0 + h0, &y1);
+            // A longer probe that leaves the domain keeps the last estimate.
+            if pass > 0 && !f1.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            let d2 = Self::rms(&(f1 - f0), &sk) / h0;
+            let dm = d1.max(d2);
+            let h1 = if dm <= 1e-15 {
+                (h0 * 1e-3).max(1e-6)
+            } else {
+                (0.01 / dm).powf(1.0 / f64::from(R::TABLEAU.order))
+            };
+            h = (100.0 * h0).min(h1).min(self.opts.h_max);
+            if h1 <= 100.0 * h0 || h >= self.opts.h_max {
+                break;
+            }
+            h0 *= 100.0;
+        }
+        h
     }
 
     /// Resumes at the current time after a discontinuity of the right-hand side: the
@@ -314,6 +333,9 @@ fn combine<const N: usize, const S: usize>(
     out
 }
 
+/// Estimates of the first step at most (each one right-hand side); see `initial_step`.
+const INITIAL_STEP_PASSES: usize = 3;
+
 /// Hairer's starting value of the PI controller's memory, err_old = 1e-4.
 const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
 
@@ -423,6 +445,32 @@ impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::{Dp5, Options, State, System};
+    use super::Solver;
+
+    struct Oscillator;
+    impl System<2> for Oscillator {
+        fn rhs(&self, _t: f64, y: &State<2>, d: &mut State<2>) {
+            *d = State::<2>::new(y[1], -y[0]);
+        }
+    }
+
+    /// From (x, v) = (0, 1) the state's scale in x is atol while ẋ = 1, so h0 = 1e-5 and
+    /// Hairer's cap 100·h0 = 1e-3 would pick the step; redone from 1e-3, the step is the
+    /// second-derivative one, (0.01/d1)^(1/5) with d1 = ‖f0/sk‖ = 1e9/√2.
+    #[test]
+    fn the_first_step_is_not_held_by_the_cap_on_a_state_at_rest() {
+        let opts = Options::default();
+        let s = Solver::new(Oscillator, Dp5, opts, 0.0, State::<2>::new(0.0, 1.0)).unwrap();
+        let sk = [opts.atol, opts.atol + opts.rtol];
+        let d1 = (((1.0 / sk[0]).powi(2) + 0.0) / 2.0).sqrt();
+        let want = (0.01 / d1).powf(0.2);
+        assert!((s.h / want - 1.0).abs() < 1e-12, "{} vs {want}", s.h);
+        assert!(s.h > 6.0 * 1e-3);
+        // f(t0, y0), then two probes of the initial estimate.
+        assert_eq!(s.stats().rhs_evals, 3);
+    }
+
     #[test]
     fn log2_and_exp2_are_good_to_a_step_factor() {
         for i in 0..2000 {

@@ -200,10 +200,12 @@ fn breakpoints_are_hit_exactly_and_work_is_counted() {
     }
     assert_eq!(out.t, 3.0);
     assert_eq!(out.stats.steps as usize, ends.0.len());
-    // FSAL: 6 evaluations per attempted step, 1 per start or restart, 1 for the initial guess.
+    // FSAL: 6 evaluations per attempted step, 1 per start or restart, and 2 for the
+    // initial guess here (Hairer's estimate, redone once where its 100·h0 cap binds; the
+    // solver's unit test checks that step).
     assert_eq!(
         out.stats.rhs_evals,
-        6 * (out.stats.steps + out.stats.rejected) + 1 + 3 + 1
+        6 * (out.stats.steps + out.stats.rejected) + 1 + 3 + 2
     );
 }
 
