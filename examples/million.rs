@@ -59,4 +59,15 @@ fn main() {
         out.join("variants.csv").display()
     );
     println!("best: {}", summary.to_json()["best"]);
+    // Flat memory means the peak stays at a chunk's worth, whatever the variant count.
+    if let Some(peak) = peak_rss_kib() {
+        println!("peak RSS: {:.1} MiB", peak as f64 / 1024.0);
+    }
+}
+
+/// The process's peak resident set (VmHWM) on Linux, in KiB.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
