@@ -47,6 +47,7 @@ fn quiet() -> sweep::Options<'static> {
         resume: false,
         progress: None,
         keep_rows: false,
+        cancel: None,
     }
 }
 
