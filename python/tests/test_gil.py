@@ -46,13 +46,17 @@ def test_a_sweep_releases_the_gil():
 
 
 def test_an_ensemble_releases_the_gil():
-    n = 20000
-    params = np.column_stack([np.linspace(250, 310, n), np.linspace(0.1, 0.3, n)])
+    # Grown until the call is long enough to tell: its speed depends on the machine
+    # and its load (0.17 s for 20,000 variants on a quiet 2-core machine).
+    for n in (20_000, 80_000, 320_000):
+        params = np.column_stack([np.linspace(250, 310, n), np.linspace(0.1, 0.3, n)])
 
-    def work():
-        dicycle.ensemble(["input.force", "initial.theta"], params, ["end.x"],
-                         input={"beta": 0.01}, stop={"rule": "handlebar"})
+        def work():
+            dicycle.ensemble(["input.force", "initial.theta"], params, ["end.x"],
+                             input={"beta": 0.01}, stop={"rule": "handlebar"})
 
-    ticks, took = ticks_during(work)
+        ticks, took = ticks_during(work)
+        if took > 0.2:
+            break
     assert took > 0.2, "too short to tell"
     assert ticks >= 20, (ticks, took)
