@@ -92,6 +92,11 @@ pub fn written_since(dir: &Path, since: std::time::SystemTime) -> Vec<PathBuf> {
             let Ok(meta) = std::fs::symlink_metadata(entry.path()) else {
                 continue;
             };
+            // The folder's lock is not an output. Its time stamp may fall on either side
+            // of `since` (the file system's clock is coarser), so it is left out by name.
+            if entry.file_name() == crate::files::LOCK_FILE {
+                continue;
+            }
             if meta.is_dir() {
                 stack.push(entry.path());
             } else if meta.is_file() && meta.modified().is_ok_and(|m| m >= since) {
@@ -121,6 +126,23 @@ mod tests {
         assert_eq!(removed, vec![dir.join("refine-2.csv")]);
         assert!(dir.join("notes.txt").exists() && dir.join("refine-x.csv").exists());
         assert!(dir.join("plot.png.d").is_dir());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_lock_is_not_listed_as_written() {
+        let dir = std::env::temp_dir().join(format!("dicycle-written-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let since = std::time::UNIX_EPOCH;
+        for f in [crate::files::LOCK_FILE, "index.html", "sub/summary.json"] {
+            std::fs::write(dir.join(f), "x").unwrap();
+        }
+        let got = written_since(&dir, since);
+        assert_eq!(
+            got,
+            vec![dir.join("index.html"), dir.join("sub/summary.json")]
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
