@@ -31,6 +31,30 @@ function el(tag, attrs, parent) {
   return e;
 }
 
+// A machine without a GPU draws WebGL on the CPU (SwiftShader, llvmpipe), where every
+// pixel costs: there the viewer renders without multisampling, at one pixel per CSS pixel,
+// with a coarser shadow map, so that a redraw stays within a frame (docs/decisions.md).
+// `?gl=full` in the page's URL keeps full quality anyway.
+let software = null;
+function softwareGL() {
+  if (software !== null) return software;
+  software = false;
+  if (/[?&]gl=full\b/.test(window.location.search)) return software;
+  try {
+    const gl = document.createElement("canvas").getContext("webgl2");
+    if (gl) {
+      const info = gl.getExtension("WEBGL_debug_renderer_info");
+      const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+      software = /swiftshader|llvmpipe|softpipe|software/i.test(name);
+      const lose = gl.getExtension("WEBGL_lose_context");
+      if (lose) lose.loseContext();
+    }
+  } catch (e) {
+    software = false;
+  }
+  return software;
+}
+
 function signed(v, d) { return (v >= 0 ? "+" : "") + v.toFixed(d); }
 
 // Three's cylinders run along +y: the rotation that takes +y to `axis`.
@@ -155,10 +179,12 @@ export class Viewer {
 
   // The renderer, lights, ground, grid, track and cameras: made once per viewer.
   build() {
-    const r = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    r.setPixelRatio(window.devicePixelRatio || 1);
+    const soft = softwareGL();
+    const r = new THREE.WebGLRenderer({ antialias: !soft, preserveDrawingBuffer: true });
+    r.setPixelRatio(soft ? 1 : window.devicePixelRatio || 1);
     r.shadowMap.enabled = true;
-    r.shadowMap.type = THREE.PCFShadowMap;
+    r.shadowMap.type = soft ? THREE.BasicShadowMap : THREE.PCFShadowMap;
+    this.software = soft;
     r.domElement.setAttribute("aria-label", "3D view of the transporter");
     this.views.appendChild(r.domElement);
     this.renderer = r;
@@ -168,7 +194,7 @@ export class Viewer {
     scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8f80, 1.4));
     const sun = new THREE.DirectionalLight(0xffffff, 2.2);
     sun.castShadow = true;
-    sun.shadow.mapSize.set(1024, 1024);
+    sun.shadow.mapSize.set(soft ? 512 : 1024, soft ? 512 : 1024);
     Object.assign(sun.shadow.camera, { left: -4, right: 4, top: 4, bottom: -4, near: 0.1, far: 30 });
     sun.shadow.bias = -0.0005;
     scene.add(sun, sun.target);

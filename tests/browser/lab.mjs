@@ -93,7 +93,8 @@ try {
   // 50 slider changes: the latency from the change to the painted plots.
   const lat = [];
   for (let i = 0; i < 50; i++) lat.push((await slide(page, 60 + i)).latency);
-  console.log(`lab: slider change to redrawn plots over 50 changes: p50 ${pct(lat, 0.5).toFixed(1)} ms, p95 ${pct(lat, 0.95).toFixed(1)} ms`);
+  const soft = await page.evaluate(() => !!window.dicycleLab.pages.simulate.viewer.software);
+  console.log(`lab: slider change to redrawn plots over 50 changes: p50 ${pct(lat, 0.5).toFixed(1)} ms, p95 ${pct(lat, 0.95).toFixed(1)} ms (WebGL ${soft ? "on the CPU: light mode" : "on a GPU"})`);
 
   // Overlays and the share link.
   await page.check('#page-simulate .overlay[value="linear"]');
