@@ -12,6 +12,7 @@ fn sweeps(c: &mut Criterion) {
         resume: false,
         progress: None,
         keep_rows: false,
+        shard: None,
     };
     for (name, model, rtol, atol) in [
         ("rtol1e-6", "nonlinear", "1e-6", "1e-9"),

@@ -47,6 +47,7 @@ fn main() {
             resume: false,
             progress: Some(&tell),
             keep_rows: false,
+            shard: None,
         },
     )
     .expect("sweep runs");

@@ -25,6 +25,7 @@ fn main() {
         resume: false,
         progress: None,
         keep_rows: false,
+        shard: None,
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;

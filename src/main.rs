@@ -4,6 +4,8 @@
 
 #[path = "main/args.rs"]
 mod args;
+#[path = "main/cluster.rs"]
+mod cluster;
 #[path = "main/commands.rs"]
 mod commands;
 

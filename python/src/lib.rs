@@ -112,6 +112,7 @@ fn sweep<'py>(
             resume: false,
             progress: progress.is_some().then_some(&tell as _),
             keep_rows: true,
+            shard: None,
         })?;
         let tables: Vec<_> = swept
             .summary

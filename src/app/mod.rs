@@ -20,6 +20,7 @@ mod control;
 mod ensemble;
 pub mod fmu;
 mod linearize;
+mod shard;
 mod simulate;
 mod study;
 
@@ -33,6 +34,7 @@ pub use linearize::{
     BodeCurve, LoopMargins, MarginsOutcome, NumericLinearized, bode, bode_band, linearize_numeric,
     margins,
 };
+pub use shard::{Merged, merge, robustness_manifest, robustness_shard};
 pub use simulate::{
     Inspect, Inspected, Simulate, Simulated, inspect, linearize, linearize_spatial, simulate,
 };

@@ -57,6 +57,9 @@ pub struct Sweep<'a> {
     pub progress: Option<&'a dyn Fn(crate::study::Progress<'_>)>,
     /// Keep every round's rows in memory, for [`variants_table`].
     pub keep_rows: bool,
+    /// Run one slice of the grid and write its manifest (`dicycle sweep --shard`); the
+    /// source is where `merge` loads the study again.
+    pub shard: Option<(crate::study::shard::Shard, crate::study::shard::Source)>,
 }
 
 /// A finished sweep: the summary (counts, best, boundaries, rounds), the unit of every
@@ -74,7 +77,7 @@ pub struct Swept {
 /// use dicycle::app;
 ///
 /// let study = app::bundled_study("studies/table4.toml")?;
-/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None, keep_rows: false };
+/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None, keep_rows: false, shard: None };
 /// let swept = app::sweep(req)?;
 /// // F from 30 to 100 N in 0.5 N steps (seed Table 4).
 /// assert_eq!(swept.summary.counts().variants, 141);
@@ -93,6 +96,7 @@ pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
         resume: req.resume,
         progress: req.progress,
         keep_rows: req.keep_rows,
+        shard: req.shard.as_ref().map(|(s, src)| (*s, src)),
     };
     let summary = sweep::sweep(req.study, &opts)?;
     let elapsed = started.elapsed();

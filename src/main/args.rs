@@ -52,6 +52,12 @@ pub enum Command {
         after_help = "Examples:\n  dicycle sweep studies/table4.toml\n  dicycle sweep studies/table4.toml --set vehicle.user_mass=100 --set vary.input.force=30:200:0.5\n  dicycle sweep studies/table5-iteration1.toml --out out/t5 --plot"
     )]
     Sweep(SweepArgs),
+    /// Put the shards of a `sweep --shard` (or `control robustness --shard`) back
+    /// together: the same variants.csv and summary.json as one machine writes.
+    #[command(
+        after_help = "Examples:\n  dicycle sweep studies/table4.toml --shard 0/2 --out out/t4/shard-0\n  dicycle sweep studies/table4.toml --shard 1/2 --out out/t4/shard-1\n  dicycle merge out/t4/shard-0 out/t4/shard-1 --out out/t4/merged\n\nOn Slurm and Kubernetes: deploy/slurm/sweep.sbatch, deploy/k8s/sweep-job.yaml, docs/studies.md."
+    )]
+    Merge(MergeArgs),
     /// Search the study's numeric ranges continuously for the best feasible point,
     /// starting from the grid's best.
     #[command(
@@ -216,8 +222,21 @@ pub struct SweepArgs {
     pub resume: bool,
     /// Also draw the objective (or end.x) against the varied keys into DIR/sweep.svg,
     /// sweep.png and, for two keys, heatmap.svg and heatmap.png.
-    #[arg(long, requires = "out")]
+    #[arg(long, requires = "out", conflicts_with_all = ["shard", "shard_from_env"])]
     pub plot: bool,
+    /// Run only slice I of N (0 ≤ I < N) of the variants, into --out DIR with a
+    /// manifest (shard.json); `dicycle merge` puts the slices together.
+    #[arg(
+        long,
+        value_name = "I/N",
+        requires = "out",
+        conflicts_with = "shard_from_env"
+    )]
+    pub shard: Option<String>,
+    /// Take I and N from a Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT)
+    /// or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX, DICYCLE_SHARD_COUNT).
+    #[arg(long, requires = "out")]
+    pub shard_from_env: bool,
     /// Override a study key (max_variants=…), a varied axis (vary.input.force=30:100:0.5,
     /// FROM:TO:STEP, or a list [30, 65]) or a base-scenario key (model=…, solver.rtol=…;
     /// docs/scenarios.md, docs/studies.md).
@@ -226,6 +245,47 @@ pub struct SweepArgs {
     /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
+}
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// The shards' --out folders, every slice once, in any order.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Write the merged variants.csv, study.json and summary.json (or robustness.csv and
+    /// summary.json) here.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also draw the sweep's plots, as `sweep --plot` does.
+    #[arg(long)]
+    pub plot: bool,
+    /// Output: table (for reading), json, or csv (the same as table).
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
+}
+
+impl SweepArgs {
+    /// --shard I/N, or the scheduler's variables with --shard-from-env.
+    pub fn shard(&self) -> Result<Option<dicycle::study::shard::Shard>, Error> {
+        shard_of(self.shard.as_deref(), self.shard_from_env)
+    }
+}
+
+impl RobustnessArgs {
+    /// As [`SweepArgs::shard`].
+    pub fn shard(&self) -> Result<Option<dicycle::study::shard::Shard>, Error> {
+        shard_of(self.shard.as_deref(), self.shard_from_env)
+    }
+}
+
+fn shard_of(flag: Option<&str>, env: bool) -> Result<Option<dicycle::study::shard::Shard>, Error> {
+    use dicycle::study::shard::Shard;
+    let shard = match (flag, env) {
+        (Some(text), _) => Some(Shard::parse(text)?),
+        (None, true) => Some(Shard::from_env(|k| std::env::var(k).ok())?),
+        (None, false) => None,
+    };
+    Ok(shard)
 }
 
 #[derive(clap::Args)]
@@ -359,6 +419,19 @@ pub struct RobustnessArgs {
     /// Write robustness.csv (every sample) and summary.json here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Run only slice I of N (0 ≤ I < N) of the riders, into --out DIR with a
+    /// manifest (shard.json); `dicycle merge` puts the slices together.
+    #[arg(
+        long,
+        value_name = "I/N",
+        requires = "out",
+        conflicts_with = "shard_from_env"
+    )]
+    pub shard: Option<String>,
+    /// Take I and N from a Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT)
+    /// or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX, DICYCLE_SHARD_COUNT).
+    #[arg(long, requires = "out")]
+    pub shard_from_env: bool,
     /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,

@@ -12,6 +12,7 @@ pub fn run(cli: Cli) -> Result<String, Error> {
     match cli.command {
         Command::Simulate(a) => simulate(a),
         Command::Sweep(a) => sweep(a),
+        Command::Merge(a) => super::cluster::merge(a),
         Command::Optimize(a) => optimize(a),
         Command::Control { action } => match action {
             ControlCmd::Design(a) => design(a),
@@ -40,15 +41,15 @@ pub fn note(text: &str) {
 }
 
 /// Says on stderr what a command wrote.
-fn wrote(path: &Path) {
+pub fn wrote(path: &Path) {
     note(&format!("wrote {}", path.display()));
 }
 
-fn write(path: &Path, text: &str) -> Result<(), Error> {
+pub fn write(path: &Path, text: &str) -> Result<(), Error> {
     output::files::write_file(path, text.as_bytes()).map_err(Error::failure)
 }
 
-fn pretty(json: &serde_json::Value) -> String {
+pub fn pretty(json: &serde_json::Value) -> String {
     format!("{json:#}\n")
 }
 
@@ -94,6 +95,7 @@ fn simulate(a: SimulateArgs) -> Result<String, Error> {
 
 fn sweep(a: SweepArgs) -> Result<String, Error> {
     let study = app::load_study(&a.study, &a.sets)?;
+    let shard = a.shard()?;
     let stale = (!a.resume).then_some(owned::SWEEP);
     let _lock = a
         .out
@@ -108,32 +110,60 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         resume: a.resume,
         progress: std::io::stderr().is_terminal().then_some(&tell as _),
         keep_rows: false,
+        shard: shard
+            .map(|s| super::cluster::source(&a).map(|src| (s, src)))
+            .transpose()?,
     })?;
+    if let (Some(s), Some(dir)) = (shard, &a.out) {
+        return super::cluster::shard_done(s, &study, dir, &swept);
+    }
     let json = output::sweep_json(&swept);
+    if let Some(dir) = &a.out {
+        write_sweep(&study, dir, &json, &swept, a.plot)?;
+    }
+    Ok(sweep_text(&study, &json, &swept, a.format))
+}
+
+/// What `sweep` and `merge` write into DIR beside the rows: summary.json, the plots.
+pub fn write_sweep(
+    study: &dicycle::study::Study,
+    dir: &Path,
+    json: &serde_json::Value,
+    swept: &app::Swept,
+    plot: bool,
+) -> Result<(), Error> {
     for w in &swept.warnings {
         note(&format!("warning: {w}"));
     }
-    if let Some(dir) = &a.out {
-        wrote(&dir.join("study.json"));
-        for r in json["rounds"].as_array().into_iter().flatten() {
-            if let Some(f) = r["file"].as_str() {
-                wrote(Path::new(f));
-            }
-        }
-        write(&dir.join("summary.json"), &pretty(&json))?;
-        wrote(&dir.join("summary.json"));
-        if a.plot {
-            let boundaries = &swept.summary.boundaries;
-            let figs = dicycle::report::figures::sweep_figures(&study, dir, boundaries)?;
-            figs.iter().for_each(|f| wrote(&dir.join(f)));
+    wrote(&dir.join("study.json"));
+    for r in json["rounds"].as_array().into_iter().flatten() {
+        if let Some(f) = r["file"].as_str() {
+            wrote(&dir.join(f));
         }
     }
-    Ok(match a.format {
-        Format::Json => pretty(&json),
+    write(&dir.join("summary.json"), &pretty(json))?;
+    wrote(&dir.join("summary.json"));
+    if plot {
+        let boundaries = &swept.summary.boundaries;
+        let figs = dicycle::report::figures::sweep_figures(study, dir, boundaries)?;
+        figs.iter().for_each(|f| wrote(&dir.join(f)));
+    }
+    Ok(())
+}
+
+/// The sweep's summary on stdout.
+pub fn sweep_text(
+    study: &dicycle::study::Study,
+    json: &serde_json::Value,
+    swept: &app::Swept,
+    format: Format,
+) -> String {
+    match format {
+        Format::Json => pretty(json),
         Format::Table | Format::Csv => {
-            output::sweep_table(&study.name, &json, &swept.units, swept.elapsed)
+            output::sweep_table(&study.name, json, &swept.units, swept.elapsed)
         }
-    })
+    }
 }
 
 fn optimize(a: OptimizeArgs) -> Result<String, Error> {
@@ -218,6 +248,7 @@ fn steady_speeds(a: &RangeArgs) -> Result<(dicycle::scenario::ValidScenario, Vec
 
 fn robustness(a: RobustnessArgs) -> Result<String, Error> {
     app::RobustnessRequest::check_samples(a.samples)?;
+    let shard = a.shard()?;
     let req = app::RobustnessRequest {
         scenario: app::control_scenario(&a.common.spec(&[])?, &[])?,
         samples: a.samples,
@@ -225,6 +256,9 @@ fn robustness(a: RobustnessArgs) -> Result<String, Error> {
     };
     // Bad input exits before --out is touched.
     req.check()?;
+    if let (Some(shard), Some(dir)) = (shard, &a.out) {
+        return super::cluster::robustness_shard(&req, shard, dir);
+    }
     let out = a.out.as_deref();
     // Held until the run is written.
     let _lock = out

@@ -21,6 +21,7 @@ pub const SWEEP: &[&str] = &[
     "variants.csv.sha256",
     "study.json",
     "summary.json",
+    "shard.json",
     "sweep.svg",
     "sweep.png",
     "heatmap.svg",
@@ -30,7 +31,17 @@ pub const SWEEP: &[&str] = &[
 ];
 
 /// `control robustness --out DIR`.
-pub const ROBUSTNESS: &[&str] = &["robustness.csv", "summary.json"];
+pub const ROBUSTNESS: &[&str] = &["robustness.csv", "summary.json", "shard.json"];
+
+/// The plots `sweep --plot` (and `merge --plot`) draw.
+pub const PLOTS: &[&str] = &[
+    "sweep.svg",
+    "sweep.png",
+    "heatmap.svg",
+    "heatmap.png",
+    "comparison.svg",
+    "comparison.png",
+];
 
 /// Creates and locks `--out DIR` for this run (bad input if it cannot be written), then
 /// removes what an earlier run of the same command left there (`stale`; none when a run

@@ -168,6 +168,7 @@ fn run_sweep(out: &Path, path: &str) -> Result<(Study, Json, Csv, Vec<String>), 
         resume: false,
         progress: None,
         keep_rows: false,
+        shard: None,
     })?;
     let json = format!("{:#}\n", swept.summary.to_json());
     output::files::write_file(&dir.join("summary.json"), json.as_bytes())

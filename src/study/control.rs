@@ -136,7 +136,7 @@ const BLOCK: u64 = 4096;
 
 /// One sampled rider and how the ride went. The ride's numbers are None when the run
 /// failed (`error` says why).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Sample {
     pub index: u64,
     pub user_mass: f64,
@@ -202,13 +202,26 @@ pub fn robustness_each<E>(
     base: &Scenario,
     n: u64,
     seed: u64,
-    mut sink: impl FnMut(&[Sample]) -> Result<(), E>,
+    sink: impl FnMut(&[Sample]) -> Result<(), E>,
 ) -> Result<Robustness, RobustnessError<E>> {
+    Ok(robustness_slice(base, n, seed, 0..n, sink)?.finish(n, seed))
+}
+
+/// Samples `span` of the `n` of [`robustness_each`] (a shard's slice), and their tally.
+/// Each sample's stream depends on (seed, index) alone, so that slices put together
+/// give what one run gives.
+pub fn robustness_slice<E>(
+    base: &Scenario,
+    n: u64,
+    seed: u64,
+    span: std::ops::Range<u64>,
+    mut sink: impl FnMut(&[Sample]) -> Result<(), E>,
+) -> Result<Tally, RobustnessError<E>> {
     let base = robustness_check(base, n).map_err(RobustnessError::Scenario)?;
     let mut tally = Tally::default();
-    let mut start = 0;
-    while start < n {
-        let end = n.min(start + BLOCK);
+    let mut start = span.start;
+    while start < span.end {
+        let end = span.end.min(start + BLOCK);
         let block: Vec<Sample> = (start..end)
             .into_par_iter()
             .map(|i| sample(&base, seed, i))
@@ -217,15 +230,7 @@ pub fn robustness_each<E>(
         sink(&block).map_err(RobustnessError::Sink)?;
         start = end;
     }
-    Ok(Robustness {
-        samples: n,
-        seed,
-        passed: tally.passed,
-        pass_fraction: tally.passed as f64 / n.max(1) as f64,
-        failed: tally.failed,
-        first_failure: tally.first_failure,
-        worst: tally.worst_fail.or(tally.closest_pass),
-    })
+    Ok(tally)
 }
 
 /// The checked base: a controller, an analytic model, the sample count in range, and
@@ -319,24 +324,61 @@ fn sample(base: &Scenario, seed: u64, i: u64) -> Sample {
     out
 }
 
-/// The summary, built one sample at a time in index order.
-#[derive(Default)]
-struct Tally {
-    passed: u64,
-    failed: u64,
-    first_failure: Option<Sample>,
-    worst_fail: Option<Sample>,
-    closest_pass: Option<Sample>,
+/// The summary, built one sample at a time in index order; slices' tallies
+/// [`Tally::then`] in order give the tally of the whole.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct Tally {
+    pub passed: u64,
+    pub failed: u64,
+    pub first_failure: Option<Sample>,
+    pub worst_fail: Option<Sample>,
+    pub closest_pass: Option<Sample>,
+}
+
+/// Whether `new` replaces `old` as the extreme of `key`: ties keep the earlier sample.
+fn beats(new: Option<f64>, old: &Option<Sample>, key: fn(&Sample) -> Option<f64>) -> bool {
+    old.as_ref()
+        .and_then(key)
+        .is_none_or(|o| new.is_some_and(|n| n > o))
 }
 
 impl Tally {
+    /// This tally followed by `later`'s samples (all of higher index).
+    pub fn then(mut self, later: Tally) -> Tally {
+        self.passed += later.passed;
+        self.failed += later.failed;
+        self.first_failure = self.first_failure.or(later.first_failure);
+        for (mine, theirs, key) in [
+            (
+                &mut self.worst_fail,
+                later.worst_fail,
+                (|x: &Sample| x.max_lean) as fn(&Sample) -> Option<f64>,
+            ),
+            (&mut self.closest_pass, later.closest_pass, |x| x.max_speed),
+        ] {
+            if let Some(t) = theirs
+                && beats(key(&t), mine, key)
+            {
+                *mine = Some(t);
+            }
+        }
+        self
+    }
+
+    /// The summary of `n` samples drawn with `seed`.
+    pub fn finish(self, n: u64, seed: u64) -> Robustness {
+        Robustness {
+            samples: n,
+            seed,
+            passed: self.passed,
+            pass_fraction: self.passed as f64 / n.max(1) as f64,
+            failed: self.failed,
+            first_failure: self.first_failure,
+            worst: self.worst_fail.or(self.closest_pass),
+        }
+    }
+
     fn add(&mut self, s: &Sample) {
-        // Ties keep the earlier sample.
-        let beats = |new: Option<f64>, old: &Option<Sample>, key: fn(&Sample) -> Option<f64>| {
-            old.as_ref()
-                .and_then(key)
-                .is_none_or(|o| new.is_some_and(|n| n > o))
-        };
         if s.error.is_some() {
             self.failed += 1;
             if self.first_failure.is_none() {

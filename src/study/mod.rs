@@ -14,6 +14,7 @@ pub mod climb;
 pub mod control;
 pub mod file;
 pub mod grid;
+pub mod merge;
 pub mod motor;
 pub mod optimize;
 pub mod param;
@@ -22,7 +23,9 @@ pub mod resume;
 pub mod row;
 pub mod search;
 pub mod select;
+pub mod shard;
 pub mod sweep;
+mod tally;
 
 pub use axis::{Axis, AxisValue, ParamAxis, RangeSpec, zoom_axis};
 pub use row::{Columns, MemorySink, Outcome, Progress, ProgressSink, Ran, Row, RowSink};

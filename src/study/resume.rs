@@ -144,10 +144,12 @@ impl RowSink for CsvSink {
     }
 }
 
-/// Reads back the verified blocks of `path`, giving each data row to `add` in order.
-fn read_verified(
+/// Reads back the verified blocks of `path`, giving each data row to `add` in order;
+/// the first row is variant `first` (a shard's rows start inside the grid).
+pub fn read_verified(
     path: &Path,
     cols: &Columns,
+    first: u64,
     mut add: impl FnMut(Row),
 ) -> Result<Verified, SweepError> {
     let sums = read_sums(&sums_path(path))?;
@@ -191,7 +193,7 @@ fn read_verified(
         }
         // A block that hashes right was written by this codec: it parses back.
         let parsed = (recs.iter().enumerate())
-            .map(|(j, r)| cols.parse(v.rows + j as u64, r))
+            .map(|(j, r)| cols.parse(first + v.rows + j as u64, r))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| input(format!("row {}: {e}", v.rows)))?;
         v.rows += parsed.len() as u64;
@@ -207,9 +209,10 @@ fn read_verified(
 pub fn resume(
     path: &Path,
     cols: &Columns,
+    first: u64,
     add: impl FnMut(Row),
 ) -> Result<(CsvSink, Verified), SweepError> {
-    let v = read_verified(path, cols, add)?;
+    let v = read_verified(path, cols, first, add)?;
     if v.bytes == 0 {
         // Not even the header is proven: start again.
         return Ok((CsvSink::create(path, cols)?, v));
@@ -220,6 +223,6 @@ pub fn resume(
 /// The rows of a finished CSV (as far as its checksums prove it).
 pub fn read_rows(path: &Path, cols: &Columns) -> Result<Vec<Row>, SweepError> {
     let mut rows = Vec::new();
-    read_verified(path, cols, |r| rows.push(r))?;
+    read_verified(path, cols, 0, |r| rows.push(r))?;
     Ok(rows)
 }

@@ -9,17 +9,20 @@
 use super::classify::{self, Boundary, Indicator};
 use super::row::{Columns, MemorySink, Progress, ProgressSink, Row, RowSink};
 use super::select::Metric;
+use super::shard::{self, Shard, Source};
+use super::tally::Tally;
 use super::{Study, resume, zoom_axis};
 use crate::scenario::ValidScenario;
 use crate::sim::{Setup, StopRule};
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// Rows per parallel chunk: large enough to keep both cores busy, small enough that a
 /// kill loses little and memory stays flat.
-const CHUNK: u64 = 4096;
+pub const CHUNK: u64 = 4096;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
@@ -40,6 +43,9 @@ pub struct Options<'a> {
     /// Keep every round's rows in memory ([`Round::rows`]): for a front-end that hands
     /// them on as a table (the Python package) rather than reading variants.csv.
     pub keep_rows: bool,
+    /// Run only this slice of the grid, and say where the study came from in its
+    /// manifest (docs/studies.md, "On a cluster").
+    pub shard: Option<(Shard, &'a Source)>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
@@ -66,7 +72,7 @@ pub struct Round {
     pub counts: Counts,
     pub best: Option<Best>,
     /// Consecutive variants whose indicators differ (single-axis studies).
-    transitions: Vec<(f64, f64, Indicator)>,
+    pub(super) transitions: Vec<(f64, f64, Indicator)>,
     /// Every row of the round, in order, with [`Options::keep_rows`] (else empty).
     pub rows: Vec<Row>,
 }
@@ -154,11 +160,23 @@ pub fn stream_planned(
     sinks: &mut [&mut dyn RowSink],
     plan: &Planner<'_>,
 ) -> Result<(), SweepError> {
+    stream_span(study, start..study.count(), sinks, plan)
+}
+
+/// [`stream_planned`] over the variants `span` alone (a shard's slice).
+pub fn stream_span(
+    study: &Study,
+    span: Range<u64>,
+    sinks: &mut [&mut dyn RowSink],
+    plan: &Planner<'_>,
+) -> Result<(), SweepError> {
     let metrics = study.metric_columns();
-    let total = study.count();
-    let mut k0 = start;
+    let total = span.end;
+    let mut k0 = span.start;
     while k0 < total {
-        let k1 = (k0 + CHUNK).min(total);
+        // Chunks end on multiples of CHUNK, so that a shard's checksum blocks line up
+        // with those of a run on one machine.
+        let k1 = ((k0 / CHUNK + 1) * CHUNK).min(total);
         let rows: Vec<Row> = (k0..k1)
             .into_par_iter()
             .map(|k| evaluate_planned(study, &metrics, k, plan))
@@ -178,70 +196,6 @@ pub fn rows(study: &Study) -> Result<Vec<Row>, SweepError> {
     Ok(mem.0)
 }
 
-/// Running totals over the rows in order; rebuilt from the CSV on resume.
-struct Tally<'a> {
-    study: &'a Study,
-    cols: &'a Columns,
-    objective_col: Option<usize>,
-    counts: Counts,
-    best: Option<Best>,
-    prev: Option<Row>,
-    transitions: Vec<(f64, f64, Indicator)>,
-}
-
-impl Tally<'_> {
-    fn indicator(&self, row: &Row, ind: Indicator) -> Option<bool> {
-        let ran = row.ran()?;
-        let metric = |m| self.cols.metric(m).map(|i| ran.metrics[i]);
-        match ind {
-            Indicator::StartXddot => metric(Metric::StartXddot).map(|v| v > 0.0),
-            Indicator::EndX => metric(Metric::EndX).map(|v| v >= 0.0),
-            Indicator::FallDirection => Some(ran.reason == crate::sim::EndReason::FellBackward),
-        }
-    }
-
-    fn add(&mut self, row: &Row) {
-        self.counts.variants += 1;
-        if row.ran().is_none() {
-            self.counts.failed += 1;
-        }
-        if let Some(ran) = row.ran().filter(|r| r.feasible) {
-            self.counts.feasible += 1;
-            if let (Some(obj), Some(col)) = (self.study.objective, self.objective_col) {
-                let score = obj.score(ran.metrics[col]);
-                if self.best.as_ref().is_none_or(|b| score > b.score) {
-                    self.best = Some(Best {
-                        score,
-                        index: row.index,
-                        row: row.clone(),
-                    });
-                }
-            }
-        }
-        if self.study.classify.is_some_and(|c| c.boundaries) {
-            if let Some(prev) = &self.prev {
-                for ind in Indicator::ALL {
-                    if let (Some(a), Some(b)) =
-                        (self.indicator(prev, ind), self.indicator(row, ind))
-                        && a != b
-                    {
-                        let at = |r: &Row| r.values[0].num().unwrap_or(f64::NAN);
-                        self.transitions.push((at(prev), at(row), ind));
-                    }
-                }
-            }
-            self.prev = Some(row.clone());
-        }
-    }
-}
-
-impl RowSink for Tally<'_> {
-    fn put(&mut self, rows: &[Row]) -> Result<(), SweepError> {
-        rows.iter().for_each(|r| self.add(r));
-        Ok(())
-    }
-}
-
 fn run_round(
     study: &Study,
     file: Option<PathBuf>,
@@ -250,24 +204,19 @@ fn run_round(
     notes: &mut Vec<String>,
 ) -> Result<Round, SweepError> {
     let cols = Columns::of(study);
-    let total = study.count();
-    let mut tally = Tally {
-        study,
-        cols: &cols,
-        objective_col: study.objective.and_then(|o| cols.metric(o.metric)),
-        counts: Counts::default(),
-        best: None,
-        prev: None,
-        transitions: vec![],
+    let span = match opts.shard {
+        Some((shard, _)) => shard.range(study.count()),
+        None => 0..study.count(),
     };
-    let mut start = 0u64;
+    let mut tally = Tally::new(study, &cols);
+    let mut start = span.start;
     let mut csv = None;
     if let Some(path) = &file {
         let w = if opts.resume && path.exists() {
-            let (w, v) = resume::resume(path, &cols, |row| tally.add(&row))?;
-            if v.rows > total {
+            let (w, v) = resume::resume(path, &cols, span.start, |row| tally.add(&row))?;
+            if v.rows > span.end - span.start {
                 return Err(SweepError::Input(format!(
-                    "--resume: {} has more rows than the study has variants",
+                    "--resume: {} has more rows than the study (or its shard) has variants",
                     path.display()
                 )));
             }
@@ -278,16 +227,15 @@ fn run_round(
                     v.rows
                 ));
             }
-            start = v.rows;
+            start += v.rows;
             w
         } else {
             resume::CsvSink::create(path, &cols)?
         };
         csv = Some(w);
     }
-    let mut progress = opts
-        .progress
-        .map(|on| ProgressSink::new(label, start, total, on));
+    let mut progress = (opts.progress)
+        .map(|on| ProgressSink::new(label, start - span.start, span.end - span.start, on));
     let mut sinks: Vec<&mut dyn RowSink> = vec![];
     if let Some(w) = csv.as_mut() {
         sinks.push(w);
@@ -300,22 +248,19 @@ fn run_round(
     if opts.keep_rows {
         sinks.push(&mut kept);
     }
-    stream(study, start, &mut sinks)?;
-    Ok(Round {
-        study: study.clone(),
-        file,
-        counts: tally.counts,
-        best: tally.best,
-        transitions: tally.transitions,
-        rows: kept.0,
-    })
+    let plan = |s: &ValidScenario| s.setup();
+    stream_span(study, start..span.end, &mut sinks, &plan)?;
+    Ok(tally.into_round(file, kept.0))
 }
 
 /// The whole study: the grid, refinement rounds, boundaries.
 pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
     let mut notes = Vec::new();
+    if let Some((shard, _)) = opts.shard {
+        shard::check_shardable(study, shard, opts.out)?;
+    }
     let resume = match opts.out {
-        Some(dir) => prepare(study, dir, opts.resume, &mut notes)?,
+        Some(dir) => prepare(study, dir, opts, &mut notes)?,
         None => false,
     };
     let opts = &Options { resume, ..*opts };
@@ -359,6 +304,26 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
             rounds.push(round);
         }
     }
+    if let (Some((shard, source)), Some(dir)) = (opts.shard, opts.out) {
+        shard::manifest(study, shard, source, true).write(dir)?;
+        // The boundaries and notes come from the whole grid: `merge` adds them.
+        return Ok(Summary {
+            columns: columns(study),
+            rounds,
+            boundaries: vec![],
+            notes,
+        });
+    }
+    finish(study, rounds, notes)
+}
+
+/// What follows the grid and its refinements: the Table 4 boundaries by bisection
+/// between the grid neighbours that bracket them, and the notes. Also `merge`'s last step.
+pub(super) fn finish(
+    study: &Study,
+    rounds: Vec<Round>,
+    mut notes: Vec<String>,
+) -> Result<Summary, SweepError> {
     let mut boundaries = Vec::new();
     if let (Some(_), Some(p)) = (study.classify, study.axes[0].param()) {
         for &(a, b, ind) in &rounds[0].transitions {
@@ -385,16 +350,18 @@ pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
 /// Creates the output folder and `study.json`, or checks it when resuming. Returns
 /// whether there is a run to resume: a folder without `study.json` (the first run was
 /// stopped before it wrote it) starts from the beginning.
-fn prepare(
+pub(super) fn prepare(
     study: &Study,
     dir: &Path,
-    resume: bool,
+    opts: &Options<'_>,
     notes: &mut Vec<String>,
 ) -> Result<bool, SweepError> {
     crate::files::prepare_out_dir(dir).map_err(SweepError::Input)?;
     let path = dir.join("study.json");
     let hash = study_hash(study);
-    if resume && path.exists() {
+    let shard = opts.shard.map(|(s, _)| s);
+    if opts.resume && path.exists() {
+        shard::check_same_shard(dir, shard)?;
         let text = crate::scenario::read_text(&path, "--resume")
             .map_err(|e| SweepError::Input(e.to_string()))?;
         let old: Value = serde_json::from_str(&text)
@@ -408,7 +375,12 @@ fn prepare(
         }
         return Ok(true);
     }
-    if resume {
+    // The manifest first: a folder with a study.json of a shard always has its manifest.
+    match opts.shard {
+        Some((shard, source)) => shard::manifest(study, shard, source, false).write(dir)?,
+        None => shard::remove_manifest(dir)?,
+    }
+    if opts.resume {
         notes.push(format!(
             "--resume: {} did not exist (the first run stopped before writing it); the sweep started from the beginning",
             path.display()
@@ -454,7 +426,8 @@ impl Summary {
             .iter()
             .map(|r| {
                 json!({
-                    "file": r.file.as_ref().map(|p| p.display().to_string()),
+                    // Relative to the output folder, so that a merged run writes the same bytes.
+                    "file": r.file.as_ref().and_then(|p| p.file_name()).map(|n| n.to_string_lossy()),
                     "counts": r.counts,
                     "best": r.best.as_ref().map(|b| Columns::of(&r.study).json(&b.row)),
                 })

@@ -139,6 +139,7 @@ fn the_variants_table_is_variants_csv_by_column() {
         resume: false,
         progress: None,
         keep_rows: true,
+        shard: None,
     })
     .unwrap();
     let table = app::variants_table(&swept.summary.rounds[0]);

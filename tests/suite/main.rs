@@ -41,6 +41,7 @@ mod report;
 mod ride_limits;
 mod robust_control;
 mod rows;
+mod shard;
 mod spatial_model;
 mod spatial_motor;
 mod spatial_push;

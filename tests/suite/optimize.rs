@@ -73,6 +73,7 @@ fn beats_a_fine_grid_along_the_speed_limit_next_to_the_ridge() {
         resume: false,
         progress: None,
         keep_rows: false,
+        shard: None,
     };
     let grid = sweep::sweep(&fine, &opts).unwrap().to_json();
     let (best, grid_best) = (

@@ -73,6 +73,7 @@ fn the_memory_sink_sees_what_variants_csv_holds() {
         resume: false,
         progress: None,
         keep_rows: true,
+        shard: None,
     };
     let summary = sweep::sweep(&s, &opts).unwrap();
     let mut mem = MemorySink::default();

@@ -43,6 +43,7 @@ fn table5_iteration1_matches_the_reference() {
             resume: false,
             progress: None,
             keep_rows: false,
+            shard: None,
         },
     )
     .unwrap();
@@ -282,6 +283,7 @@ fn table4_boundaries_are_the_physical_ones() {
             resume: false,
             progress: None,
             keep_rows: false,
+            shard: None,
         },
     )
     .unwrap();
