@@ -13,6 +13,7 @@ fn sweeps(c: &mut Criterion) {
         progress: None,
         keep_rows: false,
         shard: None,
+        parquet: false,
     };
     for (name, model, rtol, atol) in [
         ("rtol1e-6", "nonlinear", "1e-6", "1e-9"),

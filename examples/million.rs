@@ -2,6 +2,9 @@
 //! handlebar rule, rtol 1e-6), streamed to CSV like `dicycle sweep --out`.
 //!
 //! cargo run --release --features timing --example million [-- OUT_DIR]
+//! cargo run --release --features timing,parquet --example million -- OUT_DIR --parquet
+//!
+//! Prints the time and the peak resident memory (VmHWM).
 
 use dicycle::study::{Study, sweep};
 use std::path::PathBuf;
@@ -26,8 +29,9 @@ solver.atol = 1e-9
 "#;
 
 fn main() {
-    let out = std::env::args()
-        .nth(1)
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let parquet = args.iter().any(|a| a == "--parquet");
+    let out = (args.iter().find(|a| !a.starts_with("--")))
         .map(PathBuf::from)
         .unwrap_or_else(|| std::env::temp_dir().join("dicycle-million"));
     let table = dicycle::scenario::parse_table(STUDY, "million").expect("valid TOML");
@@ -48,6 +52,7 @@ fn main() {
             progress: Some(&tell),
             keep_rows: false,
             shard: None,
+            parquet,
         },
     )
     .expect("sweep runs");
@@ -60,4 +65,8 @@ fn main() {
         out.join("variants.csv").display()
     );
     println!("best: {}", summary.to_json()["best"]);
+    // Peak resident memory of the whole run, as the kernel counts it.
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let peak = status.lines().find(|l| l.starts_with("VmHWM"));
+    println!("peak RSS: {}", peak.map_or("unknown", |l| l[6..].trim()));
 }

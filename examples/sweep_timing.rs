@@ -26,6 +26,7 @@ fn main() {
         progress: None,
         keep_rows: false,
         shard: None,
+        parquet: false,
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;

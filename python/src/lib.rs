@@ -113,6 +113,7 @@ fn sweep<'py>(
             progress: progress.is_some().then_some(&tell as _),
             keep_rows: true,
             shard: None,
+            parquet: false,
         })?;
         let tables: Vec<_> = swept
             .summary

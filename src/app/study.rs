@@ -60,6 +60,8 @@ pub struct Sweep<'a> {
     /// Run one slice of the grid and write its manifest (`dicycle sweep --shard`); the
     /// source is where `merge` loads the study again.
     pub shard: Option<(crate::study::shard::Shard, crate::study::shard::Source)>,
+    /// Also write each round as Parquet (feature `parquet`; else bad input).
+    pub parquet: bool,
 }
 
 /// A finished sweep: the summary (counts, best, boundaries, rounds), the unit of every
@@ -77,7 +79,7 @@ pub struct Swept {
 /// use dicycle::app;
 ///
 /// let study = app::bundled_study("studies/table4.toml")?;
-/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None, keep_rows: false, shard: None };
+/// let req = app::Sweep { study: &study, out: None, resume: false, progress: None, keep_rows: false, shard: None, parquet: false };
 /// let swept = app::sweep(req)?;
 /// // F from 30 to 100 N in 0.5 N steps (seed Table 4).
 /// assert_eq!(swept.summary.counts().variants, 141);
@@ -97,6 +99,7 @@ pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
         progress: req.progress,
         keep_rows: req.keep_rows,
         shard: req.shard.as_ref().map(|(s, src)| (*s, src)),
+        parquet: req.parquet,
     };
     let summary = sweep::sweep(req.study, &opts)?;
     let elapsed = started.elapsed();

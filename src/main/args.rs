@@ -237,6 +237,10 @@ pub struct SweepArgs {
     /// or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX, DICYCLE_SHARD_COUNT).
     #[arg(long, requires = "out")]
     pub shard_from_env: bool,
+    /// Also write each round as Parquet beside its CSV (DIR/variants.parquet: the same
+    /// columns, units in the schema metadata); needs a build with --features parquet.
+    #[arg(long, requires = "out")]
+    pub parquet: bool,
     /// Override a study key (max_variants=…), a varied axis (vary.input.force=30:100:0.5,
     /// FROM:TO:STEP, or a list [30, 65]) or a base-scenario key (model=…, solver.rtol=…;
     /// docs/scenarios.md, docs/studies.md).

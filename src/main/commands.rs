@@ -113,6 +113,7 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         shard: shard
             .map(|s| super::cluster::source(&a).map(|src| (s, src)))
             .transpose()?,
+        parquet: a.parquet,
     })?;
     if let (Some(s), Some(dir)) = (shard, &a.out) {
         return super::cluster::shard_done(s, &study, dir, &swept);
@@ -120,6 +121,11 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
     let json = output::sweep_json(&swept);
     if let Some(dir) = &a.out {
         write_sweep(&study, dir, &json, &swept, a.plot)?;
+        if a.parquet {
+            let rounds = json["rounds"].as_array().into_iter().flatten();
+            let files = rounds.filter_map(|r| r["file"].as_str());
+            files.for_each(|f| wrote(&dir.join(Path::new(f).with_extension("parquet"))));
+        }
     }
     Ok(sweep_text(&study, &json, &swept, a.format))
 }

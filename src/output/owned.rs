@@ -19,6 +19,7 @@ pub const RUN: &[&str] = &[
 pub const SWEEP: &[&str] = &[
     "variants.csv",
     "variants.csv.sha256",
+    "variants.parquet",
     "study.json",
     "summary.json",
     "shard.json",

@@ -169,6 +169,7 @@ fn run_sweep(out: &Path, path: &str) -> Result<(Study, Json, Csv, Vec<String>), 
         progress: None,
         keep_rows: false,
         shard: None,
+        parquet: false,
     })?;
     let json = format!("{:#}\n", swept.summary.to_json());
     output::files::write_file(&dir.join("summary.json"), json.as_bytes())

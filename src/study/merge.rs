@@ -147,6 +147,7 @@ pub fn merge_sweep(study: &Study, slices: &[Slice], out: &Path) -> Result<Summar
         progress: None,
         keep_rows: false,
         shard: None,
+        parquet: false,
     };
     sweep::prepare(study, out, &opts, &mut vec![])?;
     let cols = Columns::of(study);

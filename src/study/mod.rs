@@ -18,6 +18,8 @@ pub mod merge;
 pub mod motor;
 pub mod optimize;
 pub mod param;
+#[cfg(feature = "parquet")]
+pub mod parquet;
 pub mod range;
 pub mod resume;
 pub mod row;

@@ -46,6 +46,9 @@ pub struct Options<'a> {
     /// Run only this slice of the grid, and say where the study came from in its
     /// manifest (docs/studies.md, "On a cluster").
     pub shard: Option<(Shard, &'a Source)>,
+    /// Also write each round as Parquet beside its CSV (`variants.parquet`; feature
+    /// `parquet`).
+    pub parquet: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
@@ -211,9 +214,25 @@ fn run_round(
     let mut tally = Tally::new(study, &cols);
     let mut start = span.start;
     let mut csv = None;
+    let mut pq = parquet_sink(study, file.as_deref(), opts.parquet)?;
     if let Some(path) = &file {
         let w = if opts.resume && path.exists() {
-            let (w, v) = resume::resume(path, &cols, span.start, |row| tally.add(&row))?;
+            // The Parquet file is rebuilt from the rows the CSV proves.
+            let (mut buf, mut failed) = (vec![], None);
+            let (w, v) = resume::resume(path, &cols, span.start, |row| {
+                tally.add(&row);
+                if let Some(p) = pq.as_mut() {
+                    buf.push(row);
+                    if buf.len() as u64 == CHUNK {
+                        failed = failed.take().or(p.put(&buf).err());
+                        buf.clear();
+                    }
+                }
+            })?;
+            if let Some(p) = pq.as_mut() {
+                failed = failed.take().or(p.put(&buf).err());
+            }
+            failed.map_or(Ok(()), Err)?;
             if v.rows > span.end - span.start {
                 return Err(SweepError::Input(format!(
                     "--resume: {} has more rows than the study (or its shard) has variants",
@@ -240,6 +259,9 @@ fn run_round(
     if let Some(w) = csv.as_mut() {
         sinks.push(w);
     }
+    if let Some(p) = pq.as_mut() {
+        sinks.push(p.as_mut());
+    }
     sinks.push(&mut tally);
     if let Some(p) = progress.as_mut() {
         sinks.push(p);
@@ -253,9 +275,42 @@ fn run_round(
     Ok(tally.into_round(file, kept.0))
 }
 
+/// The Parquet sink beside `csv`, when asked for.
+fn parquet_sink(
+    study: &Study,
+    csv: Option<&Path>,
+    on: bool,
+) -> Result<Option<Box<dyn RowSink>>, SweepError> {
+    let Some(csv) = csv.filter(|_| on) else {
+        return Ok(None);
+    };
+    #[cfg(feature = "parquet")]
+    {
+        let path = super::parquet::parquet_path(csv);
+        Ok(Some(Box::new(super::parquet::ParquetSink::create(
+            &path, study,
+        )?)))
+    }
+    #[cfg(not(feature = "parquet"))]
+    {
+        let _ = (study, csv);
+        Err(no_parquet())
+    }
+}
+
+fn no_parquet() -> SweepError {
+    SweepError::Input(
+        "--parquet: this dicycle was built without Parquet; build it with cargo build --release --features parquet".into(),
+    )
+}
+
 /// The whole study: the grid, refinement rounds, boundaries.
 pub fn sweep(study: &Study, opts: &Options<'_>) -> Result<Summary, SweepError> {
     let mut notes = Vec::new();
+    // Bad input before --out is touched.
+    if opts.parquet && !cfg!(feature = "parquet") {
+        return Err(no_parquet());
+    }
     if let Some((shard, _)) = opts.shard {
         shard::check_shardable(study, shard, opts.out)?;
     }

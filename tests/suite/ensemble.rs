@@ -140,6 +140,7 @@ fn the_variants_table_is_variants_csv_by_column() {
         progress: None,
         keep_rows: true,
         shard: None,
+        parquet: false,
     })
     .unwrap();
     let table = app::variants_table(&swept.summary.rounds[0]);

@@ -33,6 +33,7 @@ mod numeric_linearize;
 mod nxtway;
 mod optimize;
 mod out_dir;
+mod parquet;
 mod plant;
 mod plot;
 mod recommended;

@@ -53,6 +53,7 @@ fn sweep_into(file: &Path, dir: &Path, shard: Option<Shard>) {
         progress: None,
         keep_rows: false,
         shard: shard.map(|s| (s, source)),
+        parquet: false,
     })
     .unwrap();
     if shard.is_none() {
