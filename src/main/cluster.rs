@@ -2,7 +2,7 @@
 //! running on a cluster scheduler (docs/studies.md, "On a cluster").
 
 use super::args::{MergeArgs, SweepArgs};
-use super::commands::{note, pretty, sweep_text, write, write_sweep, wrote};
+use super::commands::{note, pretty, sweep_text, warn, write, write_sweep, wrote};
 use dicycle::app::{self, Error, Merged};
 use dicycle::output::{self, owned};
 use dicycle::study::Study;
@@ -77,6 +77,7 @@ pub fn merge(a: MergeArgs) -> Result<String, Error> {
                 // Stale plots of an earlier merge go; the new ones replace them.
                 owned::clear_stale(&a.out, owned::PLOTS).map_err(Error::failure)?;
             }
+            warn(&swept);
             write_sweep(&study, &a.out, &json, &swept, a.plot)?;
             Ok(sweep_text(&study, &json, &swept, a.format))
         }

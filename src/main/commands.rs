@@ -119,6 +119,7 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         return super::cluster::shard_done(s, &study, dir, &swept);
     }
     let json = output::sweep_json(&swept);
+    warn(&swept);
     if let Some(dir) = &a.out {
         write_sweep(&study, dir, &json, &swept, a.plot)?;
         if a.parquet {
@@ -138,9 +139,6 @@ pub fn write_sweep(
     swept: &app::Swept,
     plot: bool,
 ) -> Result<(), Error> {
-    for w in &swept.warnings {
-        note(&format!("warning: {w}"));
-    }
     wrote(&dir.join("study.json"));
     for r in json["rounds"].as_array().into_iter().flatten() {
         if let Some(f) = r["file"].as_str() {
@@ -155,6 +153,13 @@ pub fn write_sweep(
         figs.iter().for_each(|f| wrote(&dir.join(f)));
     }
     Ok(())
+}
+
+/// The sweep's warnings on stderr (before the files it wrote).
+pub fn warn(swept: &app::Swept) {
+    for w in &swept.warnings {
+        note(&format!("warning: {w}"));
+    }
 }
 
 /// The sweep's summary on stdout.
