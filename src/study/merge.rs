@@ -117,7 +117,7 @@ impl Blocks<'_> {
     fn push(&mut self, row: Row) {
         let end = row.index + 1;
         self.buf.push(row);
-        if (end % CHUNK == 0 || end == self.total) && self.failed.is_none() {
+        if (end.is_multiple_of(CHUNK) || end == self.total) && self.failed.is_none() {
             for s in self.sinks.iter_mut() {
                 if let Err(e) = s.put(&self.buf) {
                     self.failed = Some(e);
