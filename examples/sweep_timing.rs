@@ -26,6 +26,8 @@ fn main() {
         progress: None,
         keep_rows: false,
         cancel: None,
+        shard: None,
+        parquet: false,
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;
