@@ -143,6 +143,8 @@ fn run(job: &Job, study: &crate::study::Study, resume: bool) {
             resume,
             progress: Some(&tell),
             keep_rows: false,
+            shard: None,
+            parquet: false,
         },
         &job.cancel,
     );
