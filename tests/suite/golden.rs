@@ -263,7 +263,7 @@ fn vendored_masked(html: &str) -> String {
         out += &rest[..body];
         out += &format!(
             "<vendored, sha256 {}>",
-            sha256_hex(rest[body..end].as_bytes())
+            sha256_hex(&rest.as_bytes()[body..end])
         );
         rest = &rest[end..];
     }
