@@ -3,6 +3,7 @@
 //! CLI's, and SIGKILL mid-sweep then a restart losing no row. Built with
 //! `--features serve` only (`cargo test --release --features serve --test serve`).
 
+mod serve_cases;
 mod serve_support;
 
 use serde_json::json;

@@ -1,7 +1,7 @@
 //! The key registry as documentation: the table of docs/scenarios.md and the terminal
 //! listing of `dicycle keys`, both from [`KEYS`].
 
-use super::keys::KEYS;
+use super::keys::{KEYS, Key};
 use crate::units::Dim;
 
 /// The key table of docs/scenarios.md, as markdown (`dicycle keys --markdown`).
@@ -55,4 +55,32 @@ pub fn plain(md: &str) -> String {
     }
     out += rest;
     out.replace('`', "")
+}
+
+/// The values a name key takes, as the registry's `allowed` text lists them in code
+/// spans (`` `"linear"` ``, `` `true` ``); none for numbers, tables and free text. A
+/// name key is one whose default is such a value. tests/suite/keys.rs checks each list
+/// against the names serde accepts.
+pub fn choices(k: &Key) -> Option<Vec<&'static str>> {
+    let name = |code: &'static str| match code {
+        "true" | "false" => Some(code),
+        _ => code
+            .strip_prefix('"')?
+            .strip_suffix('"')
+            .filter(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
+    };
+    let default = k.default?;
+    if k.is_number() || name(default.strip_prefix('`')?.strip_suffix('`')?).is_none() {
+        return None;
+    }
+    // The odd pieces between backticks are code spans.
+    let names: Vec<&str> = k
+        .allowed
+        .text
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter_map(name)
+        .collect();
+    (names.len() >= 2).then_some(names)
 }

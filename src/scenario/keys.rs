@@ -496,4 +496,4 @@ fn push(s: &mut Scenario) -> Result<&mut crate::model::Push, String> {
     })
 }
 
-pub use super::key_docs::{markdown_table, plain, text_table};
+pub use super::key_docs::{choices, markdown_table, plain, text_table};

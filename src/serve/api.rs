@@ -36,7 +36,8 @@ fn bound(v: f64) -> Value {
     }
 }
 
-/// The key registry: every scenario key with its group, unit, doc, default and range.
+/// The key registry: every scenario key with its group, unit, doc, default and range
+/// (plain text; the docs' Markdown under `markdown`) and a name key's `choices`.
 #[utoipa::path(get, path = "/api/keys", responses((status = 200, description = "the key registry", body = Object)))]
 pub async fn keys() -> Json<Value> {
     let keys: Vec<Value> = KEYS
@@ -50,11 +51,13 @@ pub async fn keys() -> Json<Value> {
                 "group": format!("{:?}", k.group).to_lowercase(),
                 "unit": unit_of(k),
                 "quantity": k.dim.map(crate::units::kind_name),
-                "doc": k.doc,
-                "default": k.default_text(),
+                "doc": keys::plain(k.doc),
+                "default": keys::plain(&k.default_text()),
                 "number": k.is_number(),
                 "range": range,
-                "allowed": k.allowed.text,
+                "allowed": keys::plain(k.allowed.text),
+                "choices": keys::choices(k),
+                "markdown": {"doc": k.doc, "default": k.default_text(), "allowed": k.allowed.text},
             })
         })
         .collect();

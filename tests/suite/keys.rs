@@ -372,3 +372,46 @@ fn a_study_scenario_has_the_schema_too() {
         "{e}"
     );
 }
+
+/// A name key's `choices` (the select of the web lab) are the names serde takes: a bad
+/// name's error lists them; `true` and `false` for a flag. Every key whose bad name
+/// serde refuses that way has its choices.
+#[test]
+fn name_choices_are_the_names_serde_takes() {
+    let mut named = 0;
+    for k in KEYS.iter().filter(|k| matches!(k.access, Access::Serde)) {
+        let sets = [(k.name.to_string(), "nonesuch".to_string())];
+        let err = match Scenario::resolve_text("", "base", Path::new(""), &sets) {
+            Ok(_) => String::new(),
+            Err(e) => e.to_string(),
+        };
+        // serde: "expected `a` or `b`", "expected one of `a`, `b`, `c`".
+        let serde_names: Option<Vec<String>> = err
+            .split_once("unknown variant")
+            .and_then(|(_, l)| l.split_once("expected "))
+            .map(|(_, l)| {
+                l.split('`')
+                    .skip(1)
+                    .step_by(2)
+                    .map(str::to_string)
+                    .collect()
+            });
+        match (keys::choices(k), serde_names) {
+            (Some(c), Some(names)) => assert_eq!(c, names, "{}", k.name),
+            (Some(c), None) => {
+                assert_eq!(c, ["true", "false"], "{}: {err}", k.name);
+                let sets = [(k.name.to_string(), "true".to_string())];
+                let s = Scenario::resolve_text("", "base", Path::new(""), &sets);
+                assert!(
+                    !s.is_err_and(|e| e.to_string().contains("invalid type")),
+                    "{}",
+                    k.name
+                );
+            }
+            (None, Some(names)) => panic!("{}: no choices, serde takes {names:?}", k.name),
+            (None, None) => continue,
+        }
+        named += 1;
+    }
+    assert!(named >= 10, "{named} name keys");
+}

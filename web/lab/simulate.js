@@ -18,7 +18,7 @@ const SLIDERS = {
 // End-state rows as `dicycle simulate` prints them: name, key, unit, decimals.
 const END = [["x", "x", "m", 9], ["xdot", "xdot", "m/s", 9], ["theta", "theta", "rad", 9], ["thetadot", "thetadot", "rad/s", 9]];
 
-// The registry's texts are markdown (docs/scenarios.md): `code` and [links](…) as plain text.
+// The registry's texts come as plain text; this also reads the docs' markdown (`code`, [links](…)).
 function plain(t) {
   return String(t == null ? "" : t).replace(/\[([^\]]*)\]\([^)]*\)/g, "$1").replace(/`/g, "");
 }
@@ -28,13 +28,9 @@ function typed(t) {
   return plain(t).replace(/^"(.*)"$/, "$1");
 }
 
-// A name key's values: the registry's `choices`, or the quoted names its `allowed` lists
-// when that is all it says ("`"theta"` or `"handlebar"`").
+// A name key's values, from the registry (null for numbers and free text): a select.
 function choices(k) {
-  if (k.choices) return k.choices;
-  if (k.number || !/^`"/.test(String(k.default)) || !k.allowed) return null;
-  const names = Array.from(k.allowed.matchAll(/`"([^"`]+)"`/g), (m) => m[1]);
-  return names.length >= 2 ? names : null;
+  return Array.isArray(k.choices) && k.choices.length ? k.choices : null;
 }
 
 // A plain default ("35.0", "nonlinear"), or null for one that is a phrase ("a step of 0 N").
