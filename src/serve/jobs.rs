@@ -43,11 +43,15 @@ pub struct JobStatus {
     /// "grid", "refine 1", ...
     pub round: String,
     pub error: Option<ErrorInfo>,
+    /// The study's varied keys: the columns of a `row` event that are inputs; the
+    /// others are its outputs (metrics).
+    pub varied: Vec<String>,
 }
 
 pub struct Job {
     pub id: String,
     study: String,
+    varied: Vec<String>,
     dir: PathBuf,
     done: AtomicU64,
     total: AtomicU64,
@@ -70,6 +74,7 @@ impl Job {
             total: self.total.load(Ordering::Relaxed),
             round: g.1.clone(),
             error: g.2.clone(),
+            varied: self.varied.clone(),
         }
     }
 
@@ -109,6 +114,7 @@ pub fn start(
     let job = Arc::new(Job {
         id,
         study: study.name.clone(),
+        varied: study.axes.iter().map(|a| a.key().to_string()).collect(),
         dir,
         done: AtomicU64::new(0),
         total: AtomicU64::new(study.count()),
@@ -422,6 +428,7 @@ fn restore_finished(s: &Shared, id: String, dir: PathBuf, state: &Value) {
     let job = Arc::new(Job {
         id,
         study: String::new(),
+        varied: vec![],
         dir,
         done: AtomicU64::new(0),
         total: AtomicU64::new(0),

@@ -2,3 +2,4 @@
 //! events, the bodies for the 3D view, shutdown on SIGTERM, the report and `--open`.
 
 mod keys;
+mod rows;

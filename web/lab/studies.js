@@ -5,15 +5,12 @@
 import { api, el, say } from "./app.js";
 import { Scope } from "./plots.js";
 
-const OUTPUTS = /^(end|start|max_speed|closed_loop|drive)\.|^(feasible|class|error|round|index)$/;
-
-// A row as {index, values: the varied keys, metrics, end.reason}: the contract's form
-// (docs/serve.md), or the CSV's flat one (varied keys beside the outputs).
-function normalise(r, i) {
-  if (r.values) return r;
+// A row event is one line of variants.csv keyed by its header (docs/serve.md); the job's
+// `varied` names the inputs among its columns, the numeric rest are the metrics.
+function normalise(r, i, varied) {
   const values = {}, metrics = {};
   for (const k in r) {
-    if (!OUTPUTS.test(k)) values[k] = r[k];
+    if (varied.includes(k)) values[k] = r[k];
     else if (typeof r[k] === "number") metrics[k] = r[k];
   }
   return { index: i, values, metrics, "end.reason": r["end.reason"], feasible: r.feasible, error: r.error };
@@ -52,7 +49,8 @@ export class StudiesPage {
     let job;
     try { job = await api("jobs", { study }); } catch (e) { say(e.message, true); return; }
     this.job = job.id;
-    this.total = job.variants;
+    this.total = job.total;
+    const varied = job.varied || [];
     this.base0 = base;
     document.getElementById("study-cancel").disabled = false;
     const csv = document.getElementById("study-csv");
@@ -60,7 +58,7 @@ export class StudiesPage {
     csv.hidden = false;
     this.events = new EventSource(`api/jobs/${job.id}/events`);
     this.events.addEventListener("progress", (e) => this.progress(JSON.parse(e.data)));
-    this.events.addEventListener("row", (e) => { this.rows.push(normalise(JSON.parse(e.data), this.rows.length)); this.dirty = true; });
+    this.events.addEventListener("row", (e) => { this.rows.push(normalise(JSON.parse(e.data), this.rows.length, varied)); this.dirty = true; });
     this.events.addEventListener("done", (e) => this.finish(JSON.parse(e.data)));
     this.timer = setInterval(() => { if (this.dirty) { this.dirty = false; this.plot(); } }, 250);
   }
