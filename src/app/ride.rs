@@ -167,6 +167,11 @@ impl Ride {
         self.ended
     }
 
+    /// The frame now, without stepping.
+    pub fn now(&self) -> Frame {
+        self.frame(false)
+    }
+
     /// The governed speeds (forward, backward) \[m/s\].
     pub fn limits(&self) -> (f64, f64) {
         self.limits

@@ -124,6 +124,9 @@ pub struct SimulateRequest {
     pub samples: Option<bool>,
     /// Only these trajectory columns (names without units).
     pub channels: Option<Vec<String>>,
+    /// Also return `player`: the 3D viewer's run data, as `dicycle simulate --animate`
+    /// embeds it (default false).
+    pub player: Option<bool>,
 }
 
 /// A request that runs one scenario.
@@ -193,7 +196,8 @@ pub async fn simulate(
     ApiJson(req): ApiJson<SimulateRequest>,
 ) -> Result<Json<Value>, ApiError> {
     blocking(move || {
-        let Sim { sim, csv } = run_sim(&s, &req.scenario, req.samples.unwrap_or(true))?;
+        let (samples, player) = (req.samples.unwrap_or(true), req.player.unwrap_or(false));
+        let Sim { sim, csv } = run_sim(&s, &req.scenario, samples || player)?;
         let (sc, run) = (&sim.scenario, &sim.run);
         let toml = sc.to_toml().map_err(|e| ApiError::failure("scenario", e))?;
         let mut v = json!({
@@ -201,7 +205,11 @@ pub async fn simulate(
             "summary": output::run_json(sc, run),
             "scenario_toml": toml,
         });
-        if let Some(csv) = csv {
+        if player {
+            let (_, data) = output::simulation::write_simulation(&sim, None, false, true)?;
+            v["player"] = data.into();
+        }
+        if let Some(csv) = csv.filter(|_| samples) {
             let (traj, units) = columns(&csv, req.channels.as_deref());
             v["trajectory"] = traj.into();
             v["units"] = units.into();

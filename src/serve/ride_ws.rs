@@ -7,6 +7,9 @@ use super::error::ApiError;
 use super::request::{self, ScenarioReq};
 use crate::app::ride::{Frame, Ride};
 use crate::control::SPEED_LIMIT;
+use crate::output::animate::Scene;
+use crate::scenario::ValidScenario;
+use crate::sim::Sample;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, StatusCode};
@@ -103,31 +106,68 @@ pub async fn upgrade(
     })
 }
 
-fn build(s: &Shared, req: &ScenarioReq) -> Result<Ride, ApiError> {
-    let sc = request::scenario(req, &s.limits)?;
-    Ok(Ride::new(&sc)?)
+/// A ride and the scenario it was built from (for the 3D view's bodies).
+struct Built {
+    ride: Ride,
+    scenario: ValidScenario,
 }
 
-fn hello(ride: &Ride) -> Value {
+fn build(s: &Shared, req: &ScenarioReq) -> Result<Built, ApiError> {
+    let scenario = request::scenario(req, &s.limits)?;
+    Ok(Built {
+        ride: Ride::new(&scenario)?,
+        scenario,
+    })
+}
+
+/// The 3D view's scene at frame `f`, as `simulate --animate` draws it: the multibody
+/// tree's bodies, or the sketch sized from the vehicle for the analytic models.
+fn scene(b: &Built, f: &Frame) -> Scene {
+    let sample = [Sample {
+        t: f.t,
+        y: f.state,
+        force: f.force,
+        drive: None,
+        wheels: None,
+    }];
+    let setup = b.ride.setup();
+    Scene::of(setup, &b.scenario, &sample, setup.poses(&sample))
+}
+
+/// Each body's pose in a frame: `{name, p: [x, y, z], q: [w, x, y, z]}`.
+fn poses(scene: &Scene) -> Vec<Value> {
+    let row = scene.poses.first().map_or(&[][..], Vec::as_slice);
+    scene
+        .bodies
+        .iter()
+        .zip(row)
+        .map(|(b, (p, q))| json!({"name": b["name"], "p": [p.x, p.y, p.z], "q": q}))
+        .collect()
+}
+
+fn hello(b: &Built) -> Value {
+    let ride = &b.ride;
     let setup = ride.setup();
     let (fwd, back) = ride.limits();
+    let scene = scene(b, &ride.now());
     json!({
         "type": "hello", "model": setup.model.name(), "dt": FRAME, "speed_limit": SPEED_LIMIT,
         "governed": [fwd, back],
         "channels": ["x", "xdot", "theta", "thetadot"],
         "units": {"t": "s", "x": "m", "xdot": "m/s", "theta": "rad", "thetadot": "rad/s",
                   "speed": "m/s", "lean": "rad", "current": "A", "force": "N"},
-        "bodies": [],
+        "bodies": scene.bodies, "geometry": scene.geometry,
     })
 }
 
-fn frame_json(f: &Frame, wall: f64, paused: bool, factor: f64) -> Value {
+fn frame_json(b: &Built, f: &Frame, wall: f64, paused: bool, factor: f64) -> Value {
+    let scene = scene(b, f);
     json!({
         "type": "frame", "t": f.t, "wall": wall, "state": &f.state[..], "speed": f.speed, "lean": f.lean,
         "force": f.force, "current": f.current, "target_speed": f.target_speed,
         "governed_speed": f.governed_speed, "saturated": f.saturated, "at_speed_limit": f.at_speed_limit,
         "paused": paused, "factor": factor,
-        "pose": {"x": f.state[0], "y": 0.0, "psi": 0.0, "theta": f.state[2], "bodies": []},
+        "pose": {"x": f.state[0], "y": 0.0, "psi": 0.0, "theta": f.state[2], "bodies": poses(&scene)},
     })
 }
 
@@ -143,7 +183,7 @@ async fn send(socket: &mut WebSocket, v: &Value) -> bool {
 }
 
 struct Live {
-    ride: Ride,
+    built: Built,
     paused: bool,
     factor: f64,
     /// Frames asked for while paused.
@@ -157,9 +197,9 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
         serde_json::from_str(text).map_err(|e| ApiError::bad("type", format!("message: {e}")))?;
     match msg {
         ClientMsg::Start { scenario } => {
-            live.ride = build(s, &scenario.unwrap_or_default())?;
+            live.built = build(s, &scenario.unwrap_or_default())?;
             live.ended_sent = false;
-            return Ok(Some(hello(&live.ride)));
+            return Ok(Some(hello(&live.built)));
         }
         ClientMsg::Command { lean, target_speed } => {
             let v = match (lean, target_speed) {
@@ -172,7 +212,7 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
                     ));
                 }
             };
-            live.ride.command(v);
+            live.built.ride.command(v);
         }
         // The planar models do not turn: steering is for the spatial model.
         ClientMsg::Steer { value } if !(-1.0..=1.0).contains(&value) => {
@@ -187,7 +227,7 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
                     "push: |force| at most 5000 N, duration in (0, 5] s",
                 ));
             }
-            live.ride.push(f, d);
+            live.built.ride.push(f, d);
         }
         ClientMsg::Pause { paused } => live.paused = paused,
         ClientMsg::Step => live.steps += 1,
@@ -201,7 +241,7 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
             live.factor = factor;
         }
         ClientMsg::Reset => {
-            live.ride.reset();
+            live.built.ride.reset();
             live.ended_sent = false;
         }
     }
@@ -209,18 +249,18 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
 }
 
 async fn session(mut socket: WebSocket, s: Shared, req: ScenarioReq) {
-    let ride = match build(&s, &req) {
-        Ok(r) => r,
+    let built = match build(&s, &req) {
+        Ok(b) => b,
         Err(e) => {
             let _ = send(&mut socket, &error_json(&e)).await;
             return;
         }
     };
-    if !send(&mut socket, &hello(&ride)).await {
+    if !send(&mut socket, &hello(&built)).await {
         return;
     }
     let mut live = Live {
-        ride,
+        built,
         paused: false,
         factor: 1.0,
         steps: 0,
@@ -250,14 +290,14 @@ async fn session(mut socket: WebSocket, s: Shared, req: ScenarioReq) {
                     (true, 0) => 0.0,
                     (true, _) => { live.steps -= 1; FRAME }
                 };
-                let frame = match live.ride.step(dt) {
+                let frame = match live.built.ride.step(dt) {
                     Ok(f) => f,
                     Err(e) => {
                         let _ = send(&mut socket, &error_json(&ApiError::from_app(e, "ride"))).await;
                         return;
                     }
                 };
-                let v = frame_json(&frame, started.elapsed().as_secs_f64(), live.paused, live.factor);
+                let v = frame_json(&live.built, &frame, started.elapsed().as_secs_f64(), live.paused, live.factor);
                 if !send(&mut socket, &v).await { return }
                 if let (Some(reason), false) = (frame.ended, live.ended_sent) {
                     live.ended_sent = true;

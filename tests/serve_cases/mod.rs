@@ -1,5 +1,6 @@
 //! More of `dicycle serve` from outside: the key registry's choices, the sweep's row
 //! events, the bodies for the 3D view, shutdown on SIGTERM, the report and `--open`.
 
+mod bodies;
 mod keys;
 mod rows;

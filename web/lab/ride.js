@@ -148,7 +148,8 @@ export class RidePage {
     this.scopes.current.set([h.t, h.current], [this.last.current != null ? "current" : "command"]);
   }
 
-  // The 3D view of the frame: the tree's bodies when the server sends them, else the sketch.
+  // The 3D view of the frame: the bodies and poses the server sends (those of simulate
+  // --animate), else a sketch.
   draw(f) {
     const p = f.pose || {};
     let bodies, pose;
@@ -162,9 +163,12 @@ export class RidePage {
     }
     const fr = { t: f.t, x: f.state[0], xdot: f.speed, theta: f.state[2], pose };
     if (this.hello.model === "spatial") Object.assign(fr, { px: p.x, py: p.y, yaw: p.psi });
-    if (!this.viewer) {
-      const run = { title: "ride", t: [f.t], x: [fr.x], xdot: [fr.xdot], theta: [fr.theta], end: { reason: "", t: f.t }, bodies, poses: [pose] };
-      this.viewer = new Viewer(document.getElementById("ride-view"), run, { live: true });
+    // A new session (hello) may bring other bodies: the view takes them.
+    if (!this.viewer || this.shown !== this.hello) {
+      const run = { title: "ride", t: [f.t], x: [fr.x], xdot: [fr.xdot], theta: [fr.theta], end: { reason: "", t: f.t }, bodies, poses: [pose], geometry: this.hello.geometry };
+      if (!this.viewer) this.viewer = new Viewer(document.getElementById("ride-view"), run, { live: true });
+      else this.viewer.setRun(run);
+      this.shown = this.hello;
     }
     this.viewer.draw(fr, false);
   }

@@ -169,7 +169,7 @@ export class SimulatePage {
     this.busy = true;
     const started = this.changedAt;
     try {
-      const main = api("simulate", { scenario: this.scenario(), samples: true });
+      const main = api("simulate", { scenario: this.scenario(), samples: true, player: true });
       const others = this.overlays().filter((m) => m !== (this.set.model || this.fields.model.def));
       const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }).then((r) => [m, r], (e) => [m, e]));
       const r = await main;
@@ -218,11 +218,11 @@ export class SimulatePage {
     this.view(r);
   }
 
-  // The 3D view: the server's animation when it sends one, else the planar sketch.
+  // The 3D view: the server's player data (the tree's bodies and poses, as simulate --animate), else a sketch.
   view(r) {
     const sc = r.summary.scenario || {}, v = sc.vehicle || {};
     const beta = sc.input && typeof sc.input.beta === "number" ? sc.input.beta : 0;
-    const run = r.animation || sketchRun(r.title, r.trajectory, r.summary.end, v.wheel_radius || 0.127, v.com_distance || 1, beta, sc.stop && sc.stop.rule);
+    const run = r.player || sketchRun(r.title, r.trajectory, r.summary.end, v.wheel_radius || 0.127, v.com_distance || 1, beta, sc.stop && sc.stop.rule);
     if (!this.viewer) this.viewer = new Viewer(document.getElementById("sim-view"), run);
     else this.viewer.setRun(run);
     this.viewer.show(this.viewer.n - 1);
