@@ -11,7 +11,11 @@
 //! reference carried on exactly (its position, speed and ramp continue from where the
 //! previous frame left them) and the push shifted into the frame's time, so frames in a
 //! row trace the same trajectory as one run of the same command history, to the solver's
-//! tolerance. The planar models only; the spatial model's ride is not stepped here yet.
+//! tolerance. A digital controller (`control.sample_rate`) samples and holds as in
+//! `dicycle simulate`: frames are stepped in whole sample periods (the time left over is
+//! owed to the next frame), so each run starts at a sample instant and the hold's first
+//! sample is the one `simulate` takes there. The planar models only; the spatial model's
+//! ride is not stepped here yet.
 
 use super::Error;
 use crate::control::SPEED_LIMIT;
@@ -43,6 +47,10 @@ pub struct Ride {
     y: Values,
     last: Option<Sample>,
     ended: Option<EndReason>,
+    /// The digital controller's rate \[Hz\], if it samples.
+    rate: Option<f64>,
+    /// Simulated time asked for but not stepped yet: less than one sample period \[s\].
+    owed: f64,
 }
 
 /// What one frame gives a front-end.
@@ -90,16 +98,29 @@ impl Ride {
                 value: 0.0,
                 t0: 0.0,
             };
-            let mut setup = s.validated()?.setup()?;
-            // A digital controller's held state would restart each frame: continuous.
-            setup.sampling = None;
-            Ok(setup)
+            s.validated()?.setup()
         };
         let governed = |v: f64| -> Result<f64, Error> {
             Ok(plan(v)?.control.map_or(0.0, |c| c.reference.v_target))
         };
         let limits = (governed(SPEED_LIMIT)?, governed(-SPEED_LIMIT)?);
         let base = plan(0.0)?;
+        if let Some(s) = base.sampling {
+            // Frames start at sample instants with nothing in flight and the noise drawn
+            // afresh: a delayed command or noise would not carry across them.
+            let sensor = s.sensor;
+            for (key, on) in [
+                ("control.delay", s.delay != 0.0),
+                ("sensor.pitch_noise", sensor.pitch_noise != 0.0),
+                ("sensor.rate_noise", sensor.rate_noise != 0.0),
+            ] {
+                if on {
+                    return Err(Error::input(format!(
+                        "{key}: the ride's digital controller has no delay or sensor noise yet; set {key} = 0"
+                    )));
+                }
+            }
+        }
         let reference = base
             .control
             .ok_or_else(|| Error::failure("ride: the planned setup has no controller"))?
@@ -114,6 +135,8 @@ impl Ride {
             t: 0.0,
             last: None,
             ended: None,
+            rate: base.sampling.map(|s| s.rate),
+            owed: 0.0,
             base,
         })
     }
@@ -126,6 +149,7 @@ impl Ride {
         self.push = None;
         self.last = None;
         self.ended = None;
+        self.owed = 0.0;
         let c = self.base.control.expect("a ride has a controller");
         self.reference = c.reference;
         self.reference.v_target = 0.0;
@@ -188,9 +212,17 @@ impl Ride {
     }
 
     /// Steps the ride by `dt` seconds (at most [`MAX_FRAME`]) of simulated time, or to a
-    /// fall inside it. An ended ride stays where it ended.
+    /// fall inside it; with a digital controller, by the whole sample periods owed. An
+    /// ended ride stays where it ended.
     pub fn step(&mut self, dt: f64) -> Result<Frame, Error> {
-        let dt = dt.clamp(0.0, MAX_FRAME);
+        let mut dt = dt.clamp(0.0, MAX_FRAME);
+        if let (Some(rate), None) = (self.rate, self.ended) {
+            self.owed += dt;
+            // Periods within rounding of a whole one count as whole.
+            let periods = (self.owed * rate + 1e-6).floor();
+            dt = periods / rate;
+            self.owed = (self.owed - dt).max(0.0);
+        }
         if self.ended.is_some() || dt == 0.0 {
             return Ok(self.frame(false));
         }

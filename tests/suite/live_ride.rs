@@ -91,3 +91,74 @@ fn push_recovers_or_falls() {
     r.reset();
     assert_eq!((r.time(), r.ended()), (0.0, None));
 }
+
+/// The end state of `simulate` with the ride's controller at target speed `v` to `t_end`.
+fn simulated(v: f64, t_end: f64, sets: &[(&str, &str)]) -> [f64; 4] {
+    let mut spec = ScenarioSpec::new()
+        .set("input.beta", "5deg")
+        .set("control.kind", "lqr")
+        .set("control.target_speed", &v.to_string())
+        .set("stop.t_end", &t_end.to_string());
+    for (k, val) in sets {
+        spec = spec.set(k, val);
+    }
+    let sim = app::simulate(app::Simulate::new(spec.resolve().expect("valid"))).expect("runs");
+    assert_eq!(sim.run.end.reason, EndReason::TEnd);
+    let s = sim.run.end.state;
+    [s[0], s[1], s[2], s[3]]
+}
+
+fn gap(a: &[f64], b: &[f64]) -> f64 {
+    let scale: [f64; 4] = [1.0, 1.0, 0.1, 0.1];
+    a.iter()
+        .zip(b)
+        .zip(scale)
+        .map(|((a, b), s)| (a - b).abs() / s.max(b.abs()))
+        .fold(0.0, f64::max)
+}
+
+/// A digital controller (`control.sample_rate` = 20 Hz) samples and holds in the ride as
+/// in `simulate`: frames of 1/60 s trace the run of the same command, and that run is
+/// far from the continuous controller's (so the comparison tells the two apart).
+#[test]
+fn digital_frames_equal_one_sampled_run() {
+    let (v, rate) = (2.0, [("control.sample_rate", "20")]);
+    let mut r = ride(&[("control.kind", "lqr"), rate[0]]);
+    r.command(v);
+    let mut frame = None;
+    for _ in 0..(4.0 / FRAME).round() as usize {
+        frame = Some(r.step(FRAME).expect("steps"));
+    }
+    let frame = frame.expect("stepped");
+    let periods = frame.t * 20.0;
+    assert!(
+        (periods - periods.round()).abs() < 1e-9,
+        "t = {} s",
+        frame.t
+    );
+    assert!((frame.t - 4.0).abs() <= 0.05 + 1e-9, "t = {} s", frame.t);
+    let digital = simulated(v, frame.t, &rate);
+    let continuous = simulated(v, frame.t, &[]);
+    assert!(
+        gap(&frame.state[..4], &digital) < 1e-5,
+        "{:?} vs {digital:?}",
+        frame.state
+    );
+    assert!(
+        gap(&continuous, &digital) > 1e-3,
+        "20 Hz is far from continuous: {continuous:?} vs {digital:?}"
+    );
+}
+
+/// A delay or sensor noise would not carry across frames: the ride refuses them by key.
+#[test]
+fn digital_ride_refuses_delay_and_noise() {
+    for (key, value) in [("control.delay", "0.01"), ("sensor.pitch_noise", "0.001")] {
+        let spec = ScenarioSpec::new()
+            .set("control.kind", "lqr")
+            .set("control.sample_rate", "100")
+            .set(key, value);
+        let e = Ride::new(&spec.resolve().expect("valid")).expect_err(key);
+        assert!(e.to_string().starts_with(key), "{e}");
+    }
+}
