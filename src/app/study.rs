@@ -43,7 +43,41 @@ pub fn bundled_scenario_with(path: &str, sets: &[(&str, &str)]) -> Result<ValidS
 /// A bundled study (`studies/<name>.toml`), as the file pins it.
 pub fn bundled_study(path: &str) -> Result<Study, Error> {
     let b = bundled_file(path)?;
-    Study::parse(b.text, b.path, Path::new("studies"), &[])
+    let dir = Path::new("studies");
+    let mut table = crate::text::parse_table(b.text, b.path)?;
+    // Its component file is bundled too: taken out and read from memory (under the name
+    // the CLI gives it), so that the study runs from any working directory, as the
+    // server's /report/ does.
+    let named = match table.get_mut("scenario") {
+        Some(toml::Value::Table(t)) => t.remove("components"),
+        _ => None,
+    };
+    let mut study = Study::from_table(table, dir, &[])?;
+    if let Some(toml::Value::String(rel)) = named {
+        let name = dir.join(&rel).display().to_string();
+        let model = bundled::MODELS
+            .iter()
+            .find(|m| m.path == lexical(&name))
+            .ok_or_else(|| Error::failure(format!("{path}: components = {rel:?}: not bundled")))?;
+        study.base = study.base.with_components_text(&name, model.text)?;
+        study.base.validate()?;
+    }
+    Ok(study)
+}
+
+/// `studies/../models/x.toml` as `models/x.toml`: `.` and `dir/..` taken out.
+fn lexical(path: &str) -> String {
+    let mut parts: Vec<&str> = vec![];
+    for p in path.split('/') {
+        match p {
+            "." | "" => {}
+            ".." if parts.last().is_some_and(|l| *l != "..") => {
+                parts.pop();
+            }
+            _ => parts.push(p),
+        }
+    }
+    parts.join("/")
 }
 
 /// A request to run every variant of a study.

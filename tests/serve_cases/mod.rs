@@ -3,4 +3,5 @@
 
 mod bodies;
 mod keys;
+mod lifecycle;
 mod rows;

@@ -30,10 +30,16 @@ pub fn data_dir(name: &str) -> PathBuf {
 
 /// Starts `dicycle serve --port 0 --data-dir DATA ARGS` and reads its URL.
 pub fn start(data: &Path, args: &[&str]) -> Server {
+    start_env(data, args, &[])
+}
+
+/// [`start`] with these environment variables set.
+pub fn start_env(data: &Path, args: &[&str], env: &[(&str, std::ffi::OsString)]) -> Server {
     let mut child = Command::new(env!("CARGO_BIN_EXE_dicycle"))
         .args(["serve", "--port", "0", "--data-dir"])
         .arg(data)
         .args(args)
+        .envs(env.iter().map(|(k, v)| (k, v)))
         .current_dir(env!("CARGO_TARGET_TMPDIR"))
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
