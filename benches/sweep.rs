@@ -48,6 +48,8 @@ fn quiet() -> sweep::Options<'static> {
         progress: None,
         keep_rows: false,
         cancel: None,
+        shard: None,
+        parquet: false,
     }
 }
 

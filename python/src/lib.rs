@@ -112,6 +112,8 @@ fn sweep<'py>(
             resume: false,
             progress: progress.is_some().then_some(&tell as _),
             keep_rows: true,
+            shard: None,
+            parquet: false,
         })?;
         let tables: Vec<_> = swept
             .summary

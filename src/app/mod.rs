@@ -21,6 +21,7 @@ mod ensemble;
 pub mod fmu;
 mod linearize;
 pub mod ride;
+mod shard;
 mod simulate;
 mod study;
 
@@ -34,6 +35,7 @@ pub use linearize::{
     BodeCurve, LoopMargins, MarginsOutcome, NumericLinearized, bode, bode_band, linearize_numeric,
     margins,
 };
+pub use shard::{Merged, merge, robustness_manifest, robustness_shard};
 pub use simulate::{
     Inspect, Inspected, Simulate, Simulated, inspect, linearize, linearize_spatial, simulate,
 };

@@ -12,6 +12,7 @@ pub fn run(cli: Cli) -> Result<String, Error> {
     match cli.command {
         Command::Simulate(a) => simulate(a),
         Command::Sweep(a) => sweep(a),
+        Command::Merge(a) => super::cluster::merge(a),
         Command::Optimize(a) => optimize(a),
         Command::Control { action } => match action {
             ControlCmd::Design(a) => design(a),
@@ -25,7 +26,7 @@ pub fn run(cli: Cli) -> Result<String, Error> {
         Command::Report { out } => report(&out),
         Command::Serve(a) => serve(a),
         Command::Linearize(a) => linearize(a),
-        Command::ExportFmu(a) => export_fmu(a),
+        Command::ExportFmu(a) => super::fmu::export_fmu(a),
         Command::Keys { markdown } => Ok(match markdown {
             true => dicycle::scenario::keys::markdown_table(),
             false => dicycle::scenario::keys::text_table(),
@@ -41,15 +42,15 @@ pub fn note(text: &str) {
 }
 
 /// Says on stderr what a command wrote.
-fn wrote(path: &Path) {
+pub fn wrote(path: &Path) {
     note(&format!("wrote {}", path.display()));
 }
 
-fn write(path: &Path, text: &str) -> Result<(), Error> {
+pub fn write(path: &Path, text: &str) -> Result<(), Error> {
     output::files::write_file(path, text.as_bytes()).map_err(Error::failure)
 }
 
-fn pretty(json: &serde_json::Value) -> String {
+pub fn pretty(json: &serde_json::Value) -> String {
     format!("{json:#}\n")
 }
 
@@ -95,6 +96,7 @@ fn simulate(a: SimulateArgs) -> Result<String, Error> {
 
 fn sweep(a: SweepArgs) -> Result<String, Error> {
     let study = app::load_study(&a.study, &a.sets)?;
+    let shard = a.shard()?;
     let stale = (!a.resume).then_some(owned::SWEEP);
     let _lock = a
         .out
@@ -109,32 +111,71 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         resume: a.resume,
         progress: std::io::stderr().is_terminal().then_some(&tell as _),
         keep_rows: false,
+        shard: shard
+            .map(|s| super::cluster::source(&a).map(|src| (s, src)))
+            .transpose()?,
+        parquet: a.parquet,
     })?;
+    if let (Some(s), Some(dir)) = (shard, &a.out) {
+        return super::cluster::shard_done(s, &study, dir, &swept);
+    }
     let json = output::sweep_json(&swept);
+    warn(&swept);
+    if let Some(dir) = &a.out {
+        write_sweep(&study, dir, &json, &swept, a.plot)?;
+        if a.parquet {
+            let rounds = json["rounds"].as_array().into_iter().flatten();
+            let files = rounds.filter_map(|r| r["file"].as_str());
+            files.for_each(|f| wrote(&dir.join(Path::new(f).with_extension("parquet"))));
+        }
+    }
+    Ok(sweep_text(&study, &json, &swept, a.format))
+}
+
+/// What `sweep` and `merge` write into DIR beside the rows: summary.json, the plots.
+pub fn write_sweep(
+    study: &dicycle::study::Study,
+    dir: &Path,
+    json: &serde_json::Value,
+    swept: &app::Swept,
+    plot: bool,
+) -> Result<(), Error> {
+    wrote(&dir.join("study.json"));
+    for r in json["rounds"].as_array().into_iter().flatten() {
+        if let Some(f) = r["file"].as_str() {
+            wrote(&dir.join(f));
+        }
+    }
+    write(&dir.join("summary.json"), &pretty(json))?;
+    wrote(&dir.join("summary.json"));
+    if plot {
+        let boundaries = &swept.summary.boundaries;
+        let figs = dicycle::report::figures::sweep_figures(study, dir, boundaries)?;
+        figs.iter().for_each(|f| wrote(&dir.join(f)));
+    }
+    Ok(())
+}
+
+/// The sweep's warnings on stderr (before the files it wrote).
+pub fn warn(swept: &app::Swept) {
     for w in &swept.warnings {
         note(&format!("warning: {w}"));
     }
-    if let Some(dir) = &a.out {
-        wrote(&dir.join("study.json"));
-        for r in json["rounds"].as_array().into_iter().flatten() {
-            if let Some(f) = r["file"].as_str() {
-                wrote(Path::new(f));
-            }
-        }
-        write(&dir.join("summary.json"), &pretty(&json))?;
-        wrote(&dir.join("summary.json"));
-        if a.plot {
-            let boundaries = &swept.summary.boundaries;
-            let figs = dicycle::report::figures::sweep_figures(&study, dir, boundaries)?;
-            figs.iter().for_each(|f| wrote(&dir.join(f)));
+}
+
+/// The sweep's summary on stdout.
+pub fn sweep_text(
+    study: &dicycle::study::Study,
+    json: &serde_json::Value,
+    swept: &app::Swept,
+    format: Format,
+) -> String {
+    match format {
+        Format::Json => pretty(json),
+        Format::Table | Format::Csv => {
+            output::sweep_table(&study.name, json, &swept.units, swept.elapsed)
         }
     }
-    Ok(match a.format {
-        Format::Json => pretty(&json),
-        Format::Table | Format::Csv => {
-            output::sweep_table(&study.name, &json, &swept.units, swept.elapsed)
-        }
-    })
 }
 
 fn optimize(a: OptimizeArgs) -> Result<String, Error> {
@@ -219,6 +260,7 @@ fn steady_speeds(a: &RangeArgs) -> Result<(dicycle::scenario::ValidScenario, Vec
 
 fn robustness(a: RobustnessArgs) -> Result<String, Error> {
     app::RobustnessRequest::check_samples(a.samples)?;
+    let shard = a.shard()?;
     let req = app::RobustnessRequest {
         scenario: app::control_scenario(&a.common.spec(&[])?, &[])?,
         samples: a.samples,
@@ -226,6 +268,9 @@ fn robustness(a: RobustnessArgs) -> Result<String, Error> {
     };
     // Bad input exits before --out is touched.
     req.check()?;
+    if let (Some(shard), Some(dir)) = (shard, &a.out) {
+        return super::cluster::robustness_shard(&req, shard, dir);
+    }
     let out = a.out.as_deref();
     // Held until the run is written.
     let _lock = out
@@ -434,43 +479,4 @@ impl ProgressBar {
             *slot = None;
         }
     }
-}
-
-/// The FMU's binary: `--binary`, or the cdylib that `cargo build --release -p
-/// dicycle-fmu` puts next to this executable.
-fn fmu_binary(given: Option<&Path>) -> Result<Vec<u8>, Error> {
-    const NAME: &str = "libdicycle_fmu.so";
-    const BUILD: &str = "cargo build --release -p dicycle-fmu";
-    let (path, flag) = match given {
-        Some(p) => (p.to_path_buf(), true),
-        None => {
-            let exe = std::env::current_exe()
-                .map_err(|e| Error::failure(format!("export-fmu: this executable: {e}")))?;
-            (exe.with_file_name(NAME), false)
-        }
-    };
-    match std::fs::read(&path) {
-        Ok(b) if b.starts_with(b"\x7fELF") => Ok(b),
-        Ok(_) => Err(Error::input(format!(
-            "--binary {}: not a shared library (ELF); build it with `{BUILD}`",
-            path.display()
-        ))),
-        Err(e) if flag => Err(Error::input(format!("--binary {}: {e}", path.display()))),
-        Err(_) => Err(Error::failure(format!(
-            "export-fmu: the FMU's binary {} is missing; build it with `{BUILD}` (it lands \
-             beside target/release/dicycle), or give --binary FILE.so",
-            path.display()
-        ))),
-    }
-}
-
-fn export_fmu(a: ExportFmuArgs) -> Result<String, Error> {
-    let fmi = output::fmu::Fmi::parse(&a.fmi).map_err(Error::input)?;
-    let fmu = app::fmu::describe(&a.model, a.components.as_deref(), &a.drive)?;
-    output::check_out_file("out", &a.out).map_err(Error::input)?;
-    let binary = fmu_binary(a.binary.as_deref())?;
-    let bytes = output::fmu::pack(&fmu, fmi, &binary).map_err(Error::failure)?;
-    output::files::write_file(&a.out, &bytes).map_err(Error::failure)?;
-    wrote(&a.out);
-    Ok(String::new())
 }
