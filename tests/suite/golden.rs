@@ -349,10 +349,12 @@ fn compare(golden: &str, got: &str) -> Option<String> {
             }
             (_, b) => return Some(format!("line {}: golden ends here", place(got, b?.start).0)),
         };
-        let same = match (a.num, b.num) {
-            (Some(x), Some(y)) => (x - y).abs() <= REL * x.abs().max(y.abs()) + ABS,
-            _ => a.text == b.text,
-        };
+        // The same text is the same (`#2e3440` reads as an infinite number).
+        let same = a.text == b.text
+            || match (a.num, b.num) {
+                (Some(x), Some(y)) => (x - y).abs() <= REL * x.abs().max(y.abs()) + ABS,
+                _ => false,
+            };
         if !same {
             let ((line, gl), (got_line, ol)) = (place(golden, a.start), place(got, b.start));
             let (x, y) = (a.text.escape_debug(), b.text.escape_debug());
