@@ -169,7 +169,11 @@ export class SimulatePage {
     this.busy = true;
     const started = this.changedAt;
     try {
-      const main = api("simulate", { scenario: this.scenario(), samples: true, player: true });
+      // The tree's bodies come from the server; the analytic models' sketch is drawn here
+      // from the trajectory (the same sketch, a tenth of the bytes). A bundled file may
+      // name a tree model: ask.
+      const model = this.set.model || this.fields.model.def;
+      const main = api("simulate", { scenario: this.scenario(), samples: true, player: !!this.bundled || !["linear", "nonlinear"].includes(model) });
       const others = this.overlays().filter((m) => m !== (this.set.model || this.fields.model.def));
       const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }).then((r) => [m, r], (e) => [m, e]));
       const r = await main;
