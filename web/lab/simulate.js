@@ -18,7 +18,7 @@ const SLIDERS = {
 // End-state rows as `dicycle simulate` prints them: name, key, unit, decimals.
 const END = [["x", "x", "m", 9], ["xdot", "xdot", "m/s", 9], ["theta", "theta", "rad", 9], ["thetadot", "thetadot", "rad/s", 9]];
 
-// The registry's texts are markdown (docs/scenarios.md): `code` and [links](…) as plain text.
+// The registry's texts come as plain text; this also reads the docs' markdown (`code`, [links](…)).
 function plain(t) {
   return String(t == null ? "" : t).replace(/\[([^\]]*)\]\([^)]*\)/g, "$1").replace(/`/g, "");
 }
@@ -28,13 +28,9 @@ function typed(t) {
   return plain(t).replace(/^"(.*)"$/, "$1");
 }
 
-// A name key's values: the registry's `choices`, or the quoted names its `allowed` lists
-// when that is all it says ("`"theta"` or `"handlebar"`").
+// A name key's values, from the registry (null for numbers and free text): a select.
 function choices(k) {
-  if (k.choices) return k.choices;
-  if (k.number || !/^`"/.test(String(k.default)) || !k.allowed) return null;
-  const names = Array.from(k.allowed.matchAll(/`"([^"`]+)"`/g), (m) => m[1]);
-  return names.length >= 2 ? names : null;
+  return Array.isArray(k.choices) && k.choices.length ? k.choices : null;
 }
 
 // A plain default ("35.0", "nonlinear"), or null for one that is a phrase ("a step of 0 N").
@@ -173,7 +169,11 @@ export class SimulatePage {
     this.busy = true;
     const started = this.changedAt;
     try {
-      const main = api("simulate", { scenario: this.scenario(), samples: true });
+      // The tree's bodies come from the server; the analytic models' sketch is drawn here
+      // from the trajectory (the same sketch, a tenth of the bytes). A bundled file may
+      // name a tree model: ask.
+      const model = this.set.model || this.fields.model.def;
+      const main = api("simulate", { scenario: this.scenario(), samples: true, player: !!this.bundled || !["linear", "nonlinear"].includes(model) });
       const others = this.overlays().filter((m) => m !== (this.set.model || this.fields.model.def));
       const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }).then((r) => [m, r], (e) => [m, e]));
       const r = await main;
@@ -222,11 +222,11 @@ export class SimulatePage {
     this.view(r);
   }
 
-  // The 3D view: the server's animation when it sends one, else the planar sketch.
+  // The 3D view: the server's player data (the tree's bodies and poses, as simulate --animate), else a sketch.
   view(r) {
     const sc = r.summary.scenario || {}, v = sc.vehicle || {};
     const beta = sc.input && typeof sc.input.beta === "number" ? sc.input.beta : 0;
-    const run = r.animation || sketchRun(r.title, r.trajectory, r.summary.end, v.wheel_radius || 0.127, v.com_distance || 1, beta, sc.stop && sc.stop.rule);
+    const run = r.player || sketchRun(r.title, r.trajectory, r.summary.end, v.wheel_radius || 0.127, v.com_distance || 1, beta, sc.stop && sc.stop.rule);
     if (!this.viewer) this.viewer = new Viewer(document.getElementById("sim-view"), run);
     else this.viewer.setRun(run);
     this.viewer.show(this.viewer.n - 1);
