@@ -1,7 +1,7 @@
 //! Event location on dense output, and the driver that ties steps, restarts and events
 //! together.
 
-use super::search::Search;
+use super::search::{Hits, Search};
 use super::solver::{Dense, Solver};
 use super::tableau::Pair;
 use super::{Options, SolveError, State, Stats, System, due};
@@ -219,6 +219,7 @@ where
     sys.enter_piece(t0, seg_end);
     let mut solver = Solver::new(sys, pair, opts, t0, y0)?;
     let mut search = Search::new(events, ne);
+    let mut hits = Hits::new();
     search.enter_piece(t0, seg_end);
     let mut g_old = [0.0; MAX_EVENTS];
     let refresh = |s: &Solver<Sys, R, N, S, D>, g: &mut [f64; MAX_EVENTS]| {
@@ -240,7 +241,7 @@ where
         }
         if ne > 0 || wants_dense {
             let dense = solver.dense();
-            let hits = search.step(&dense, &g_old, &g_new);
+            search.step(&dense, &g_old, &g_new, &mut hits);
             let t_until = hits.terminal.map_or(t1, |(tt, _)| tt);
             for &(t, i) in hits.as_slice() {
                 if t <= t_until && !specs[i].terminal {

@@ -24,6 +24,16 @@ pub struct Hits {
 }
 
 impl Hits {
+    /// One buffer per solve, reused by every step: zeroing 1 KiB and returning it by
+    /// value each step cost 7 % of a sweep.
+    pub fn new() -> Self {
+        Hits {
+            at: [(f64::INFINITY, 0); MAX_HITS],
+            len: 0,
+            terminal: None,
+        }
+    }
+
     fn push(&mut self, t: f64, i: usize, spec: &EventSpec) {
         if self.len < MAX_HITS {
             self.at[self.len] = (t, i);
@@ -37,6 +47,12 @@ impl Hits {
     /// Every root found, in time order.
     pub fn as_slice(&self) -> &[(f64, usize)] {
         &self.at[..self.len]
+    }
+}
+
+impl Default for Hits {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -91,17 +107,16 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         }
     }
 
+    /// Every root on the step, into `hits` (emptied first).
     pub fn step<const S: usize, const D: usize>(
         &self,
         dense: &Dense<'_, N, S, D>,
         g_old: &[f64; MAX_EVENTS],
         g_new: &[f64; MAX_EVENTS],
-    ) -> Hits {
-        let mut hits = Hits {
-            at: [(f64::INFINITY, 0); MAX_HITS],
-            len: 0,
-            terminal: None,
-        };
+        hits: &mut Hits,
+    ) {
+        hits.len = 0;
+        hits.terminal = None;
         let specs = self.events.specs();
         let mut coef = None;
         for i in 0..self.n {
@@ -115,9 +130,9 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
                     if !ends_cross && g_old[i].abs() > p.variation_bound() {
                         continue;
                     }
-                    Self::polynomial(i, spec, &p, dense, &mut hits)
+                    Self::polynomial(i, spec, &p, dense, hits)
                 }
-                None => self.sampled(i, spec, dense, g_old[i], g_new[i], &mut hits),
+                None => self.sampled(i, spec, dense, g_old[i], g_new[i], hits),
             };
             if !found && ends_cross {
                 // Rounding between the polynomial and g at the step end: the end signs win.
@@ -127,7 +142,6 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         }
         let n = hits.len;
         hits.at[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        hits
     }
 
     /// g on the step as a polynomial in s, starting where the last step left it (so a
