@@ -48,6 +48,7 @@ fn quiet() -> sweep::Options<'static> {
         progress: None,
         keep_rows: false,
         cancel: None,
+        lanes: Default::default(),
     }
 }
 

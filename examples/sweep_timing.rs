@@ -26,6 +26,7 @@ fn main() {
         progress: None,
         keep_rows: false,
         cancel: None,
+        lanes: Default::default(),
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;

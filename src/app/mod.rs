@@ -25,6 +25,7 @@ mod simulate;
 mod study;
 
 pub use crate::error::{Error, Kind};
+pub use crate::sim::Lanes;
 pub use control::{
     Design, PUSH_DEFAULTS, RobustnessRequest, climb, control_scenario, design, push_limits, range,
     robustness, size_motor,
@@ -39,7 +40,8 @@ pub use simulate::{
 };
 pub use study::{
     Optimize, Optimized, Sweep, Swept, TableColumn, bundled_scenario, bundled_scenario_with,
-    bundled_study, load_study, optimize, study_from_text, sweep, sweep_until, variants_table,
+    bundled_study, load_study, optimize, study_from_text, sweep, sweep_lanes, sweep_until,
+    variants_table,
 };
 
 use crate::scenario::{Scenario, ValidScenario, split_assignment};

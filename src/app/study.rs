@@ -4,6 +4,7 @@
 use super::{Error, assignments};
 use crate::bundled;
 use crate::scenario::{Scenario, ValidScenario};
+use crate::sim::Lanes;
 use crate::study::{Columns, Outcome, Study, classify, optimize, sweep};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -87,18 +88,25 @@ pub struct Swept {
 /// # Ok::<(), dicycle::error::Error>(())
 /// ```
 pub fn sweep(req: Sweep<'_>) -> Result<Swept, Error> {
-    sweep_with(req, None)
+    sweep_with(req, None, Lanes::Auto)
+}
+
+/// [`sweep()`] with the variants that allow it solved in `lanes` (the CLI's `--lanes`;
+/// the rows are the same at every width, docs/studies.md).
+pub fn sweep_lanes(req: Sweep<'_>, lanes: Lanes) -> Result<Swept, Error> {
+    sweep_with(req, None, lanes)
 }
 
 /// [`sweep()`], stopped after the block of rows running when `cancel` is set (its rows
 /// are in variants.csv; `--resume` carries on from there): a server's cancellable job.
 pub fn sweep_until(req: Sweep<'_>, cancel: &std::sync::atomic::AtomicBool) -> Result<Swept, Error> {
-    sweep_with(req, Some(cancel))
+    sweep_with(req, Some(cancel), Lanes::Auto)
 }
 
 fn sweep_with(
     req: Sweep<'_>,
     cancel: Option<&std::sync::atomic::AtomicBool>,
+    lanes: Lanes,
 ) -> Result<Swept, Error> {
     let started = Instant::now();
     let opts = sweep::Options {
@@ -107,6 +115,7 @@ fn sweep_with(
         progress: req.progress,
         keep_rows: req.keep_rows,
         cancel,
+        lanes,
     };
     let summary = sweep::sweep(req.study, &opts)?;
     let elapsed = started.elapsed();

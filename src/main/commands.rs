@@ -103,13 +103,14 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         .transpose()?;
     let bar = ProgressBar::default();
     let tell = |p: dicycle::study::Progress<'_>| bar.show(p);
-    let swept = app::sweep(app::Sweep {
+    let req = app::Sweep {
         study: &study,
         out: a.out.clone(),
         resume: a.resume,
         progress: std::io::stderr().is_terminal().then_some(&tell as _),
         keep_rows: false,
-    })?;
+    };
+    let swept = app::sweep_lanes(req, a.lanes)?;
     let json = output::sweep_json(&swept);
     for w in &swept.warnings {
         note(&format!("warning: {w}"));

@@ -6,6 +6,7 @@
 //!
 //! θ and β enter both only through φ = θ + β (see `docs/model.md`).
 
+pub mod lanes;
 pub mod linear;
 pub mod multibody;
 pub mod nonlinear;

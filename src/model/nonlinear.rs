@@ -32,6 +32,11 @@ impl Nonlinear {
 }
 
 impl Nonlinear {
+    /// (A, B, C, B·g, β): what the lane right-hand side (`model::lanes`) needs.
+    pub(crate) fn coefficients(&self) -> [f64; 5] {
+        [self.a, self.b, self.c, self.bg, self.beta]
+    }
+
     /// (ẍ, θ̈) under a force on x alone. Always inlined: LLVM left it a call inside the
     /// stage loop (18 % of a sweep's time in the profile).
     #[inline(always)]

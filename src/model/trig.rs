@@ -56,8 +56,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
     // Near ±π/2 the 33-bit head cancels too many bits (e_rem_pio2.c's test on the top
     // 20 mantissa bits); beyond 3π/4 more reduction steps are needed.
-    let near_pio2 = (x.to_bits() >> 32) & 0xf_ffff == 0x9_21fb;
-    if a > PIO4X3 || near_pio2 {
+    if outside(x) {
         return x.sin_cos();
     }
     if x > 0.0 {
@@ -73,4 +72,53 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         let y1 = (z - y0) + PIO2_1T;
         (-k_cos(y0, y1), k_sin(y0, y1))
     }
+}
+
+/// [`sin_cos`] of every lane, bit for bit: each lane's reduction and kernel are the
+/// scalar ones, computed for all lanes and selected per lane (so that they vectorise);
+/// a lane outside the inlined range takes the scalar fallback on its own.
+#[inline(always)]
+pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
+    let mut u = [0.0; W];
+    let mut v = [0.0; W];
+    let mut fallback = false;
+    for i in 0..W {
+        let xi = x[i];
+        let small = xi.abs() <= PIO4;
+        let (zp, zm) = (xi - PIO2_1, xi + PIO2_1);
+        let (y0p, y0m) = (zp - PIO2_1T, zm + PIO2_1T);
+        let (y1p, y1m) = ((zp - y0p) - PIO2_1T, (zm - y0m) + PIO2_1T);
+        (u[i], v[i]) = match (small, xi > 0.0) {
+            (true, _) => (xi, 0.0),
+            (false, true) => (y0p, y1p),
+            (false, false) => (y0m, y1m),
+        };
+        fallback |= !small && outside(xi);
+    }
+    let mut s = [0.0; W];
+    let mut c = [0.0; W];
+    for i in 0..W {
+        let (ks, kc) = (k_sin(u[i], v[i]), k_cos(u[i], v[i]));
+        (s[i], c[i]) = match (x[i].abs() <= PIO4, x[i] > 0.0) {
+            (true, _) => (ks, kc),
+            (false, true) => (kc, -ks),
+            (false, false) => (-kc, ks),
+        };
+    }
+    if fallback {
+        for i in 0..W {
+            if x[i].abs() > PIO4 && outside(x[i]) {
+                (s[i], c[i]) = x[i].sin_cos();
+            }
+        }
+    }
+    (s, c)
+}
+
+/// Beyond 3π/4, or near ±π/2 where the 33-bit head cancels too many bits: the scalar
+/// fallback's range (for |x| > π/4).
+#[inline(always)]
+fn outside(x: f64) -> bool {
+    let near_pio2 = (x.to_bits() >> 32) & 0xf_ffff == 0x9_21fb;
+    x.abs() > PIO4X3 || near_pio2
 }

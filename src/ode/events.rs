@@ -201,14 +201,7 @@ where
     Ev: Events<N> + ?Sized,
     Obs: Observer<N>,
 {
-    let specs = events.specs();
-    if specs.len() > MAX_EVENTS {
-        return Err(SolveError::TooManyEvents {
-            count: specs.len(),
-            max: MAX_EVENTS,
-        });
-    }
-    let ne = specs.len();
+    let mut track = Tracker::new(events, observer.wants_dense())?;
     let mut cuts = breakpoints
         .iter()
         .copied()
@@ -218,54 +211,30 @@ where
     let mut seg_end = next_cut(&mut cuts, &sys, t0, t_end);
     sys.enter_piece(t0, seg_end);
     let mut solver = Solver::new(sys, pair, opts, t0, y0)?;
-    let mut search = Search::new(events, ne);
-    let mut hits = Hits::new();
-    search.enter_piece(t0, seg_end);
-    let mut g_old = [0.0; MAX_EVENTS];
-    let refresh = |s: &Solver<Sys, R, N, S, D>, g: &mut [f64; MAX_EVENTS]| {
-        for (i, gi) in g.iter_mut().enumerate().take(ne) {
-            *gi = events.value(i, s.t(), s.y(), s.f());
-        }
-    };
-    refresh(&solver, &mut g_old);
+    track.enter_piece(t0, seg_end);
+    track.refresh(solver.t(), solver.y(), solver.f());
     let dydt0 = *solver.f();
-    let wants_dense = observer.wants_dense();
     let mut pace = Pace::new(t0);
     loop {
         solver.step(seg_end)?;
-        pace.check(&solver, t_end, opts.max_steps)?;
+        pace.check(solver.t(), solver.stats(), t_end, opts.max_steps)?;
         let (t1, y1, f1) = (solver.t(), *solver.y(), *solver.f());
-        let mut g_new = [0.0; MAX_EVENTS];
-        for (i, g) in g_new.iter_mut().enumerate().take(ne) {
-            *g = events.value(i, t1, &y1, &f1);
-        }
-        if ne > 0 || wants_dense {
+        let end = if track.needs_dense() {
             let dense = solver.dense();
-            search.step(&dense, &g_old, &g_new, &mut hits);
-            let t_until = hits.terminal.map_or(t1, |(tt, _)| tt);
-            for &(t, i) in hits.as_slice() {
-                if t <= t_until && !specs[i].terminal {
-                    let (y, dy) = dense.eval(t);
-                    observer.event(i, t, &y, &dy);
-                }
-            }
-            if let Some((tt, i)) = hits.terminal {
-                let (y, dydt) = dense.eval(tt);
-                observer.step(wants_dense.then_some(&dense), tt, &y);
-                return Ok(Outcome {
-                    t: tt,
-                    y,
-                    dydt,
-                    dydt0,
-                    stop: Stop::Event(i),
-                    stats: solver.stats(),
-                });
-            }
-            observer.step(wants_dense.then_some(&dense), t1, &y1);
+            track.step(Some(&dense), t1, &y1, &f1, observer)
         } else {
-            observer.step::<S, D>(None, t1, &y1);
+            track.step::<Obs, S, D>(None, t1, &y1, &f1, observer)
+        };
+        if let Some((t, y, dydt, i)) = end {
+            return Ok(Outcome {
+                t,
+                y,
+                dydt,
+                dydt0,
+                stop: Stop::Event(i),
+                stats: solver.stats(),
+            });
         }
-        g_old = g_new;
         if t1 >= seg_end {
             if seg_end >= t_end {
                 return Ok(Outcome {
@@ -282,10 +251,98 @@ where
             seg_end = next_cut(&mut cuts, solver.system(), start, t_end);
             solver.system_mut().enter_piece(start, seg_end);
             solver.restart()?;
-            search.enter_piece(start, seg_end);
+            track.enter_piece(start, seg_end);
             // Event functions may depend on dy/dt, which can jump here.
-            refresh(&solver, &mut g_old);
+            track.refresh(solver.t(), solver.y(), solver.f());
         }
+    }
+}
+
+/// The event bookkeeping of one solve, step by step: g at the last step's end, and the
+/// roots on each accepted step. Shared by [`integrate`] and the lane path
+/// (`ode::lanes`), so that both see the same events in the same order.
+pub(crate) struct Tracker<'e, Ev: ?Sized, const N: usize> {
+    events: &'e Ev,
+    ne: usize,
+    search: Search<'e, Ev, N>,
+    hits: Hits,
+    g_old: [f64; MAX_EVENTS],
+    wants_dense: bool,
+}
+
+impl<'e, Ev: Events<N> + ?Sized, const N: usize> Tracker<'e, Ev, N> {
+    pub(crate) fn new(events: &'e Ev, wants_dense: bool) -> Result<Self, SolveError> {
+        let ne = events.specs().len();
+        if ne > MAX_EVENTS {
+            return Err(SolveError::TooManyEvents {
+                count: ne,
+                max: MAX_EVENTS,
+            });
+        }
+        Ok(Tracker {
+            events,
+            ne,
+            search: Search::new(events, ne),
+            hits: Hits::new(),
+            g_old: [0.0; MAX_EVENTS],
+            wants_dense,
+        })
+    }
+
+    pub(crate) fn enter_piece(&mut self, t_start: f64, t_end: f64) {
+        self.search.enter_piece(t_start, t_end);
+    }
+
+    /// Reads every g at `(t, y, f)`, the start of the next step.
+    pub(crate) fn refresh(&mut self, t: f64, y: &State<N>, f: &State<N>) {
+        for (i, gi) in self.g_old.iter_mut().enumerate().take(self.ne) {
+            *gi = self.events.value(i, t, y, f);
+        }
+    }
+
+    /// Whether [`Tracker::step`] needs the step's dense output.
+    pub(crate) fn needs_dense(&self) -> bool {
+        self.ne > 0 || self.wants_dense
+    }
+
+    /// An accepted step that ends at `(t1, y1, f1)`: its roots, reported to `observer`.
+    /// On a terminal root, that root's `(t, y, ẏ, event)`.
+    #[inline]
+    pub(crate) fn step<Obs: Observer<N>, const S: usize, const D: usize>(
+        &mut self,
+        dense: Option<&Dense<'_, N, S, D>>,
+        t1: f64,
+        y1: &State<N>,
+        f1: &State<N>,
+        observer: &mut Obs,
+    ) -> Option<(f64, State<N>, State<N>, usize)> {
+        let mut g_new = [0.0; MAX_EVENTS];
+        for (i, g) in g_new.iter_mut().enumerate().take(self.ne) {
+            *g = self.events.value(i, t1, y1, f1);
+        }
+        let Some(dense) = dense else {
+            observer.step::<S, D>(None, t1, y1);
+            self.g_old = g_new;
+            return None;
+        };
+        let (hits, specs) = (&mut self.hits, self.events.specs());
+        self.search.step(dense, &self.g_old, &g_new, hits);
+        let t_until = hits.terminal.map_or(t1, |(tt, _)| tt);
+        for &(t, i) in hits.as_slice() {
+            if t <= t_until && !specs[i].terminal {
+                let (y, dy) = dense.eval(t);
+                observer.event(i, t, &y, &dy);
+            }
+        }
+        let dense_out = self.wants_dense.then_some(dense);
+        if let Some((tt, i)) = hits.terminal {
+            let (y, dydt) = dense.eval(tt);
+            observer.step(dense_out, tt, &y);
+            return Some((tt, y, dydt, i));
+        }
+        observer.step(dense_out, t1, y1);
+        self.g_old = g_new;
+        None
     }
 }
 
@@ -314,7 +371,7 @@ fn next_cut<const N: usize>(
 
 /// Watches the pace of a solve, so that one whose step size has collapsed fails within
 /// a fraction of a second instead of grinding on to `max_steps`.
-struct Pace {
+pub(crate) struct Pace {
     t: f64,
     steps: u64,
 }
@@ -323,22 +380,22 @@ impl Pace {
     /// Steps between checks.
     const WINDOW: u64 = 100_000;
 
-    fn new(t0: f64) -> Self {
+    pub(crate) fn new(t0: f64) -> Self {
         Pace { t: t0, steps: 0 }
     }
 
-    fn check<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usize>(
+    pub(crate) fn check(
         &mut self,
-        solver: &Solver<Sys, R, N, S, D>,
+        t: f64,
+        st: Stats,
         t_end: f64,
         max_steps: u64,
     ) -> Result<(), SolveError> {
-        let st = solver.stats();
         let done = st.steps + st.rejected;
         if done < self.steps + Self::WINDOW {
             return Ok(());
         }
-        let (t, window) = (solver.t(), (done - self.steps) as f64);
+        let window = (done - self.steps) as f64;
         let pace = (t - self.t) / window;
         let left = (max_steps.saturating_sub(done)) as f64;
         // At this pace the cap comes long before t_end (with a margin of 4 for a pace

@@ -11,6 +11,7 @@
 //! allocate.
 
 mod events;
+mod lanes;
 mod poly;
 mod search;
 mod solver;
@@ -21,6 +22,7 @@ pub use events::{
     Direction, EventSpec, Events, INTERIOR_SAMPLES, LinearForm, MAX_EVENTS, Observer, Outcome,
     Stop, find_root, integrate,
 };
+pub use lanes::{Begin, Lane, LaneJob, LaneRhs, LaneWork, integrate_lanes};
 pub use poly::{MAX_DEGREE, Poly, Roots};
 pub use solver::{Dense, Solver};
 pub use tableau::{Dop853, Dp5, Pair, Tableau};

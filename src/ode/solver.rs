@@ -290,6 +290,10 @@ impl<Sys: System<N>, R: Pair<S, D>, const N: usize, const S: usize, const D: usi
     pub fn t(&self) -> f64 {
         self.t
     }
+    /// The size proposed for the next step.
+    pub fn h_next(&self) -> f64 {
+        self.h
+    }
     pub fn y(&self) -> &State<N> {
         &self.y
     }
@@ -337,7 +341,7 @@ fn combine<const N: usize, const S: usize>(
 const INITIAL_STEP_PASSES: usize = 3;
 
 /// Hairer's starting value of the PI controller's memory, err_old = 1e-4.
-const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
+pub(super) const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
 
 // Step-size factors need a few digits, not 16. These cubic log2/exp2 on reduced ranges
 // (errors 7e-4 and 1e-4, least-squares fits on Chebyshev nodes, evaluated by Estrin's
@@ -345,7 +349,7 @@ const LOG2_ERR_START: f64 = -13.287_712_379_549_449;
 // They take positive normal arguments, and they are pure arithmetic, so the step
 // sequence is the same on every platform.
 #[inline(always)]
-fn log2(x: f64) -> f64 {
+pub(super) fn log2(x: f64) -> f64 {
     let bits = x.to_bits();
     let mut e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
     let mut m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
@@ -364,7 +368,7 @@ fn log2(x: f64) -> f64 {
 }
 
 #[inline(always)]
-fn exp2(y: f64) -> f64 {
+pub(super) fn exp2(y: f64) -> f64 {
     const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2^52: adding it rounds to an integer
     let y = y.clamp(-1000.0, 1000.0);
     let k = (y + ROUND) - ROUND;
@@ -389,7 +393,24 @@ pub struct Dense<'a, const N: usize, const S: usize, const D: usize> {
     p: &'a [[f64; D]; S],
 }
 
-impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
+impl<'a, const N: usize, const S: usize, const D: usize> Dense<'a, N, S, D> {
+    /// The dense output of a step `[t0, t1]` of size `h` from `y0` with stages `k`.
+    pub(super) fn new(
+        (t0, t1, h): (f64, f64, f64),
+        y0: &'a State<N>,
+        k: &'a [State<N>; S],
+        p: &'a [[f64; D]; S],
+    ) -> Self {
+        Dense {
+            t0,
+            t1,
+            h,
+            y0,
+            k,
+            p,
+        }
+    }
+
     pub fn h(&self) -> f64 {
         self.h
     }

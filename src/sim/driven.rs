@@ -62,6 +62,11 @@ impl<'f, M> Driven<'f, M, false> {
 }
 
 impl<'f, M, const EXTRAS: bool> Driven<'f, M, EXTRAS> {
+    /// The thrust on the piece last entered ([`System::enter_piece`]).
+    pub fn thrust_piece(&self) -> Affine {
+        self.piece
+    }
+
     /// β, for the push torque (cos(θ + β)).
     pub fn with_beta(mut self, beta: f64) -> Self {
         self.beta = beta;

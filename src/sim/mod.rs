@@ -12,6 +12,7 @@ pub mod channels;
 pub mod driven;
 mod events;
 pub mod govern;
+mod lanes;
 pub mod linearize;
 mod observe;
 mod plan;
@@ -23,6 +24,7 @@ mod step;
 
 pub use crate::scenario::{Method, StopRule};
 pub use driven::Driven;
+pub use lanes::{Lanes, WIDTHS, solve_lanes};
 pub use solve::{Custom, ErasedPlant, PlantRef};
 
 use crate::control::closed_loop::Controller;

@@ -237,7 +237,6 @@ impl Setup {
         hold: Option<&Hold>,
         samples: Option<(f64, &mut Vec<Sample>)>,
     ) -> Result<Run, SolveError> {
-        let control = self.control.as_ref();
         let mut samples = samples;
         let sample = |t: f64, y: &State<N>| self.sample_at(t, y, roles, hold);
         if let Some(h) = hold {
@@ -248,6 +247,33 @@ impl Setup {
         if let Some((_, out)) = samples.as_mut() {
             out.push(sample(0.0, &y0));
         }
+        let sampler = samples.as_mut().map(|(dt, out)| Sampler {
+            out,
+            dt: *dt,
+            next: 1,
+            setup: self,
+            hold,
+        });
+        let (events, mut observer) = self.watch(&y0, roles, hold, sampler);
+        let out = self.integrate(sys, y0, &events, &mut observer)?;
+        let (t_end, y_end) = (out.t, out.y);
+        let run = self.finish_run(out, &events, observer, roles, channels, hold);
+        if let Some((_, out_samples)) = samples
+            && out_samples.last().is_none_or(|s| s.t < t_end)
+        {
+            out_samples.push(sample(t_end, &y_end));
+        }
+        Ok(run)
+    }
+
+    /// The events and observers of a solve from `y0`.
+    pub(crate) fn watch<'a, const N: usize>(
+        &'a self,
+        y0: &State<N>,
+        roles: Roles,
+        hold: Option<&'a Hold<'a>>,
+        samples: Option<Sampler<'a>>,
+    ) -> (RunEvents<'a, N>, RunObserver<'a>) {
         let events = RunEvents::<N>::new(self, roles, hold);
         let mut observer = RunObserver {
             roles,
@@ -258,23 +284,31 @@ impl Setup {
                     t: 0.0,
                 },
             },
-            control: control
-                .map(|c| ControlStats::new(c, self.planar.beta, &roles.planar(&y0), hold)),
-            samples: samples.as_mut().map(|(dt, out)| Sampler {
-                out,
-                dt: *dt,
-                next: 1,
-                setup: self,
-                hold,
-            }),
+            control: self
+                .control
+                .as_ref()
+                .map(|c| ControlStats::new(c, self.planar.beta, &roles.planar(y0), hold)),
+            samples,
             drive: DriveWatch::new(self, hold),
             ride: RideWatch::new(self, y0.as_slice(), hold),
         };
         // The start counts for the drive's maxima as every later sample does.
         if let Some(d) = observer.drive.as_mut() {
-            d.offer(0.0, &roles.planar(&y0), y0.as_slice());
+            d.offer(0.0, &roles.planar(y0), y0.as_slice());
         }
-        let out = self.integrate(sys, y0, &events, &mut observer)?;
+        (events, observer)
+    }
+
+    /// The run from a solve's outcome and what its observers saw.
+    pub(crate) fn finish_run<const N: usize>(
+        &self,
+        out: ode::Outcome<N>,
+        events: &RunEvents<'_, N>,
+        observer: RunObserver<'_>,
+        roles: Roles,
+        channels: &'static [Channel],
+        hold: Option<&Hold>,
+    ) -> Run {
         let reason = match out.stop {
             Stop::End => EndReason::TEnd,
             Stop::Event(i) => match events.kinds[i] {
@@ -308,12 +342,7 @@ impl Setup {
         });
         let closed_loop = closed_loop.or_else(|| ride.map(|r| r.finish(out.t, reason)));
         let y = out.y;
-        if let Some((_, out_samples)) = samples
-            && out_samples.last().is_none_or(|s| s.t < out.t)
-        {
-            out_samples.push(sample(out.t, &y));
-        }
-        Ok(Run {
+        Run {
             channels,
             start: Start {
                 xddot: out.dydt0[roles.xdot],
@@ -332,7 +361,7 @@ impl Setup {
             stats: out.stats,
             closed_loop,
             drive,
-        })
+        }
     }
 
     /// Which check a spatial run's `Contact` event ended it on, at its end `(t, y, ẏ)`.

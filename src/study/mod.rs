@@ -14,6 +14,7 @@ pub mod climb;
 pub mod control;
 pub mod file;
 pub mod grid;
+pub mod lanes;
 pub mod motor;
 pub mod optimize;
 pub mod param;

@@ -6,13 +6,13 @@
 //! Tally ─▶ best, counts; transitions ─bisect─▶ boundaries; best ─zoom─▶ refine-r.csv
 //! ```
 
+use super::axis::AxisValue;
 use super::classify::{self, Boundary, Indicator};
 use super::row::{Columns, MemorySink, Progress, ProgressSink, Row, RowSink};
 use super::select::Metric;
 use super::{Study, resume, zoom_axis};
 use crate::scenario::ValidScenario;
-use crate::sim::{Setup, StopRule};
-use rayon::prelude::*;
+use crate::sim::{Lanes, Run, Setup, StopRule};
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -45,6 +45,8 @@ pub struct Options<'a> {
     pub keep_rows: bool,
     /// Set (by another thread) to stop after the current block; its rows are written.
     pub cancel: Option<&'a std::sync::atomic::AtomicBool>,
+    /// SIMD lanes for the variants that allow them (`--lanes`); the rows are the same.
+    pub lanes: Lanes,
 }
 
 /// Stops the sweep after a block once its flag is set: the last sink of a round, so
@@ -136,6 +138,17 @@ pub fn evaluate(study: &Study, metrics: &[Metric], k: u64) -> Row {
 
 /// [`evaluate`] with `plan` making each variant's setup.
 pub fn evaluate_planned(study: &Study, metrics: &[Metric], k: u64, plan: &Planner<'_>) -> Row {
+    let (values, setup) = variant_setup(study, k, plan);
+    let result = setup.and_then(|s| s.run().map_err(|e| e.to_string()));
+    row_of(study, metrics, k, values, result)
+}
+
+/// Variant `k`'s axis values and setup (or why it has none).
+pub(super) fn variant_setup(
+    study: &Study,
+    k: u64,
+    plan: &Planner<'_>,
+) -> (Vec<AxisValue>, Result<Setup, String>) {
     let mut idx = vec![0; study.axes.len()];
     study.indices(k, &mut idx);
     let values = study
@@ -144,15 +157,21 @@ pub fn evaluate_planned(study: &Study, metrics: &[Metric], k: u64, plan: &Planne
         .zip(&idx)
         .map(|(a, &i)| a.value(i))
         .collect();
-    let result = study
+    let setup = study
         .variant_at(&idx)
         .map_err(|e| e.to_string())
-        .and_then(|s| {
-            plan(&s)
-                .map_err(|e| e.to_string())?
-                .run()
-                .map_err(|e| e.to_string())
-        });
+        .and_then(|s| plan(&s).map_err(|e| e.to_string()));
+    (values, setup)
+}
+
+/// Variant `k`'s row from its run.
+pub(super) fn row_of(
+    study: &Study,
+    metrics: &[Metric],
+    k: u64,
+    values: Vec<AxisValue>,
+    result: Result<Run, String>,
+) -> Row {
     match result {
         Ok(run) => Row::of_run(study, metrics, k, values, &run),
         Err(e) => Row::failed(k, values, &e),
@@ -162,7 +181,17 @@ pub fn evaluate_planned(study: &Study, metrics: &[Metric], k: u64, plan: &Planne
 /// Runs variants `start..` of the study in parallel chunks and gives each chunk's rows,
 /// in order, to every sink; then finishes them.
 pub fn stream(study: &Study, start: u64, sinks: &mut [&mut dyn RowSink]) -> Result<(), SweepError> {
-    stream_planned(study, start, sinks, &|s: &ValidScenario| s.setup())
+    stream_lanes(study, start, sinks, Lanes::Auto)
+}
+
+/// [`stream`] solving in `lanes` where the variants allow (docs/studies.md).
+pub fn stream_lanes(
+    study: &Study,
+    start: u64,
+    sinks: &mut [&mut dyn RowSink],
+    lanes: Lanes,
+) -> Result<(), SweepError> {
+    stream_in(study, start, sinks, &|s: &ValidScenario| s.setup(), lanes)
 }
 
 /// [`stream`] with `plan` making each variant's setup: a sweep of any plant.
@@ -172,15 +201,22 @@ pub fn stream_planned(
     sinks: &mut [&mut dyn RowSink],
     plan: &Planner<'_>,
 ) -> Result<(), SweepError> {
+    stream_in(study, start, sinks, plan, Lanes::Auto)
+}
+
+fn stream_in(
+    study: &Study,
+    start: u64,
+    sinks: &mut [&mut dyn RowSink],
+    plan: &Planner<'_>,
+    lanes: Lanes,
+) -> Result<(), SweepError> {
     let metrics = study.metric_columns();
     let total = study.count();
     let mut k0 = start;
     while k0 < total {
         let k1 = (k0 + CHUNK).min(total);
-        let rows: Vec<Row> = (k0..k1)
-            .into_par_iter()
-            .map(|k| evaluate_planned(study, &metrics, k, plan))
-            .collect();
+        let rows = super::lanes::rows(study, &metrics, k0..k1, plan, lanes).0;
         for s in sinks.iter_mut() {
             s.put(&rows)?;
         }
@@ -322,7 +358,7 @@ fn run_round(
     if let Some(c) = cancel.as_mut() {
         sinks.push(c);
     }
-    stream(study, start, &mut sinks)?;
+    stream_lanes(study, start, &mut sinks, opts.lanes)?;
     Ok(Round {
         study: study.clone(),
         file,

@@ -20,6 +20,7 @@ mod golden;
 mod input;
 mod keys;
 mod kill;
+mod lanes;
 mod layers;
 mod limits;
 mod linearize;

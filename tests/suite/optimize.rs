@@ -74,6 +74,7 @@ fn beats_a_fine_grid_along_the_speed_limit_next_to_the_ridge() {
         progress: None,
         keep_rows: false,
         cancel: None,
+        lanes: Default::default(),
     };
     let grid = sweep::sweep(&fine, &opts).unwrap().to_json();
     let (best, grid_best) = (

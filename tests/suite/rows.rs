@@ -74,6 +74,7 @@ fn the_memory_sink_sees_what_variants_csv_holds() {
         progress: None,
         keep_rows: true,
         cancel: None,
+        lanes: Default::default(),
     };
     let summary = sweep::sweep(&s, &opts).unwrap();
     let mut mem = MemorySink::default();

@@ -44,6 +44,7 @@ fn table5_iteration1_matches_the_reference() {
             progress: None,
             keep_rows: false,
             cancel: None,
+            lanes: Default::default(),
         },
     )
     .unwrap();
@@ -284,6 +285,7 @@ fn table4_boundaries_are_the_physical_ones() {
             progress: None,
             keep_rows: false,
             cancel: None,
+            lanes: Default::default(),
         },
     )
     .unwrap();
