@@ -48,6 +48,7 @@ fn main() {
             progress: Some(&tell),
             keep_rows: false,
             cancel: None,
+            lanes: Default::default(),
         },
     )
     .expect("sweep runs");
