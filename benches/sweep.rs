@@ -109,6 +109,8 @@ fn quiet() -> sweep::Options<'static> {
         keep_rows: false,
         cancel: None,
         lanes: Default::default(),
+        shard: None,
+        parquet: false,
     }
 }
 

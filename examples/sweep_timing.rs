@@ -27,6 +27,8 @@ fn main() {
         keep_rows: false,
         cancel: None,
         lanes: Default::default(),
+        shard: None,
+        parquet: false,
     };
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;

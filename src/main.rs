@@ -4,8 +4,12 @@
 
 #[path = "main/args.rs"]
 mod args;
+#[path = "main/cluster.rs"]
+mod cluster;
 #[path = "main/commands.rs"]
 mod commands;
+#[path = "main/fmu.rs"]
+mod fmu;
 
 use args::Cli;
 use clap::Parser;

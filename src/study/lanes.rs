@@ -6,11 +6,12 @@
 //!                                                   └─no──▶ Setup::run ───┴▶ rows in order`
 
 use super::Study;
+use super::axis::AxisValue;
 use super::row::Row;
 use super::select::Metric;
-use super::sweep::{Planner, row_of, variant_setup};
+use super::sweep::Planner;
 use crate::ode::LaneWork;
-use crate::sim::{Lanes, solve_lanes};
+use crate::sim::{Lanes, Run, Setup, solve_lanes};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -84,6 +85,41 @@ fn block_rows(
         })
         .collect();
     (rows, work)
+}
+
+/// Variant `k`'s axis values and setup (or why it has none).
+pub(super) fn variant_setup(
+    study: &Study,
+    k: u64,
+    plan: &Planner<'_>,
+) -> (Vec<AxisValue>, Result<Setup, String>) {
+    let mut idx = vec![0; study.axes.len()];
+    study.indices(k, &mut idx);
+    let values = study
+        .axes
+        .iter()
+        .zip(&idx)
+        .map(|(a, &i)| a.value(i))
+        .collect();
+    let setup = study
+        .variant_at(&idx)
+        .map_err(|e| e.to_string())
+        .and_then(|s| plan(&s).map_err(|e| e.to_string()));
+    (values, setup)
+}
+
+/// Variant `k`'s row from its run.
+pub(super) fn row_of(
+    study: &Study,
+    metrics: &[Metric],
+    k: u64,
+    values: Vec<AxisValue>,
+    result: Result<Run, String>,
+) -> Row {
+    match result {
+        Ok(run) => Row::of_run(study, metrics, k, values, &run),
+        Err(e) => Row::failed(k, values, &e),
+    }
 }
 
 /// The lanes' work on every variant of `study` (how many lane-steps ran idle), as the

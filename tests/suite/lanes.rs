@@ -18,6 +18,8 @@ fn swept(study: &Study, lanes: Lanes) -> String {
         progress: None,
         keep_rows: true,
         cancel: None,
+        shard: None,
+        parquet: false,
         lanes,
     };
     let summary = sweep::sweep(study, &opts).unwrap();

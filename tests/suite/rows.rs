@@ -75,6 +75,8 @@ fn the_memory_sink_sees_what_variants_csv_holds() {
         keep_rows: true,
         cancel: None,
         lanes: Default::default(),
+        shard: None,
+        parquet: false,
     };
     let summary = sweep::sweep(&s, &opts).unwrap();
     let mut mem = MemorySink::default();

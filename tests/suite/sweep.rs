@@ -45,6 +45,8 @@ fn table5_iteration1_matches_the_reference() {
             keep_rows: false,
             cancel: None,
             lanes: Default::default(),
+            shard: None,
+            parquet: false,
         },
     )
     .unwrap();
@@ -286,6 +288,8 @@ fn table4_boundaries_are_the_physical_ones() {
             keep_rows: false,
             cancel: None,
             lanes: Default::default(),
+            shard: None,
+            parquet: false,
         },
     )
     .unwrap();
