@@ -255,9 +255,9 @@ pub struct SweepArgs {
     /// Output: table (for reading), json, or csv (simulate; elsewhere the same as table).
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
-    /// SIMD lanes for the variants that allow them: auto (the CPU's width), scalar, or
-    /// 1, 2, 4, 8 (a width the CPU lacks is emulated). The rows are the same at each.
-    #[arg(long, value_name = "auto|scalar|1|2|4|8", default_value = "auto", value_parser = parse_lanes)]
+    /// SIMD lanes for the variants that allow them: auto (the CPU's width), scalar, or a
+    /// width of 1, 2, 4 or 8 (one the CPU lacks is emulated); the rows are the same at each
+    #[arg(long, value_name = "W", default_value = "auto", value_parser = parse_lanes)]
     pub lanes: dicycle::app::Lanes,
 }
 

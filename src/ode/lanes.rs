@@ -440,7 +440,14 @@ where
                 State::<N>::from_fn(|c, _| lanes.k[j][c][i])
             }
         });
-        let dense = Dense::new((t_old, t_new, h_done), &y_old, &k, &tab.p);
+        let dense = Dense {
+            t0: t_old,
+            t1: t_new,
+            h: h_done,
+            y0: &y_old,
+            k: &k,
+            p: &tab.p,
+        };
         s.track
             .step(Some(&dense), t_new, y_new, k_last, &mut *s.obs)
     } else {

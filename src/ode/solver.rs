@@ -387,30 +387,13 @@ pub(super) fn exp2(y: f64) -> f64 {
 pub struct Dense<'a, const N: usize, const S: usize, const D: usize> {
     pub t0: f64,
     pub t1: f64,
-    h: f64,
-    y0: &'a State<N>,
-    k: &'a [State<N>; S],
-    p: &'a [[f64; D]; S],
+    pub(super) h: f64,
+    pub(super) y0: &'a State<N>,
+    pub(super) k: &'a [State<N>; S],
+    pub(super) p: &'a [[f64; D]; S],
 }
 
-impl<'a, const N: usize, const S: usize, const D: usize> Dense<'a, N, S, D> {
-    /// The dense output of a step `[t0, t1]` of size `h` from `y0` with stages `k`.
-    pub(super) fn new(
-        (t0, t1, h): (f64, f64, f64),
-        y0: &'a State<N>,
-        k: &'a [State<N>; S],
-        p: &'a [[f64; D]; S],
-    ) -> Self {
-        Dense {
-            t0,
-            t1,
-            h,
-            y0,
-            k,
-            p,
-        }
-    }
-
+impl<const N: usize, const S: usize, const D: usize> Dense<'_, N, S, D> {
     pub fn h(&self) -> f64 {
         self.h
     }

@@ -146,3 +146,37 @@ fn random_single_solves_are_bit_identical_in_lanes() {
     // Tight tolerances resolve `auto` to DOP853, which stays scalar.
     assert!(ready > 60, "{ready} lane-ready setups");
 }
+
+/// `sweep --lanes`: a width outside 1, 2, 4, 8 is bad input naming the flag and the
+/// allowed values (exit 2); a forced width prints what the scalar path prints.
+#[test]
+fn the_lanes_flag_is_checked_and_changes_nothing_printed() {
+    let sweep = |lanes: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_dicycle"))
+            .args(["sweep", "studies/table4.toml", "--format", "json"])
+            .args(["--set", "model=nonlinear", "--lanes", lanes])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let bad = sweep("3");
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("--lanes") && err.contains("1, 2, 4 or 8"),
+        "{err}"
+    );
+    let scalar = sweep("scalar");
+    assert!(scalar.status.success());
+    // The elapsed time is the one line that may differ.
+    let text = |o: &std::process::Output| {
+        let s = String::from_utf8_lossy(&o.stdout).to_string();
+        s.lines()
+            .filter(|l| !l.contains("elapsed"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for w in ["1", "4", "8", "auto"] {
+        assert_eq!(text(&sweep(w)), text(&scalar), "--lanes {w}");
+    }
+}
