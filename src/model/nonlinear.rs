@@ -37,9 +37,8 @@ impl Nonlinear {
         [self.a, self.b, self.c, self.bg, self.beta]
     }
 
-    /// (ẍ, θ̈) under a force on x alone. Always inlined: LLVM left it a call inside the
-    /// stage loop (18 % of a sweep's time in the profile).
-    #[inline(always)]
+    /// (ẍ, θ̈) under a force on x alone.
+    #[inline]
     pub fn accel(&self, y: &State<4>, force: f64) -> (f64, f64) {
         let (s, c) = super::trig::sin_cos(y[2] + self.beta);
         let bc = self.b * c;
