@@ -52,6 +52,7 @@ fn main() {
             progress: Some(&tell),
             keep_rows: false,
             cancel: None,
+            lanes: Default::default(),
             shard: None,
             parquet,
         },

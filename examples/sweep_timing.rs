@@ -26,6 +26,7 @@ fn main() {
         progress: None,
         keep_rows: false,
         cancel: None,
+        lanes: Default::default(),
         shard: None,
         parquet: false,
     };

@@ -154,6 +154,8 @@ export class Viewer {
     const camLabel = el("label", { class: "dp-cam", text: "camera " }, this.bar);
     this.camSel = el("select", { class: "dp-camera", "aria-label": "camera" }, camLabel);
     this.readout = el("div", { class: "dp-readout" }, root);
+    // Live, the page writes its own read-out from the server's frames.
+    this.readout.hidden = !!this.opts.live;
     this.views = el("div", { class: "dp-views" }, root);
     this.note = el("div", { class: "dp-note" }, root);
     this.build();

@@ -105,7 +105,7 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
         .transpose()?;
     let bar = ProgressBar::default();
     let tell = |p: dicycle::study::Progress<'_>| bar.show(p);
-    let swept = app::sweep(app::Sweep {
+    let req = app::Sweep {
         study: &study,
         out: a.out.clone(),
         resume: a.resume,
@@ -115,7 +115,8 @@ fn sweep(a: SweepArgs) -> Result<String, Error> {
             .map(|s| super::cluster::source(&a).map(|src| (s, src)))
             .transpose()?,
         parquet: a.parquet,
-    })?;
+    };
+    let swept = app::sweep_lanes(req, a.lanes)?;
     if let (Some(s), Some(dir)) = (shard, &a.out) {
         return super::cluster::shard_done(s, &study, dir, &swept);
     }

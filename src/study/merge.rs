@@ -149,6 +149,7 @@ pub fn merge_sweep(study: &Study, slices: &[Slice], out: &Path) -> Result<Summar
         cancel: None,
         shard: None,
         parquet: false,
+        lanes: Default::default(),
     };
     sweep::prepare(study, out, &opts, &mut vec![])?;
     let cols = Columns::of(study);

@@ -12,10 +12,9 @@ use super::select::Metric;
 use super::shard::{self, Shard, Source};
 use super::sinks::{CancelSink, no_parquet, parquet_sink};
 use super::tally::Tally;
-use super::{Study, resume, zoom_axis};
+use super::{Study, lanes, resume, zoom_axis};
 use crate::scenario::ValidScenario;
-use crate::sim::{Setup, StopRule};
-use rayon::prelude::*;
+use crate::sim::{Lanes, Setup, StopRule};
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
 use std::ops::Range;
@@ -55,6 +54,8 @@ pub struct Options<'a> {
     /// Also write each round as Parquet beside its CSV (`variants.parquet`; feature
     /// `parquet`).
     pub parquet: bool,
+    /// SIMD lanes for the variants that allow them (`--lanes`); the rows are the same.
+    pub lanes: Lanes,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
@@ -133,27 +134,9 @@ pub fn evaluate(study: &Study, metrics: &[Metric], k: u64) -> Row {
 
 /// [`evaluate`] with `plan` making each variant's setup.
 pub fn evaluate_planned(study: &Study, metrics: &[Metric], k: u64, plan: &Planner<'_>) -> Row {
-    let mut idx = vec![0; study.axes.len()];
-    study.indices(k, &mut idx);
-    let values = study
-        .axes
-        .iter()
-        .zip(&idx)
-        .map(|(a, &i)| a.value(i))
-        .collect();
-    let result = study
-        .variant_at(&idx)
-        .map_err(|e| e.to_string())
-        .and_then(|s| {
-            plan(&s)
-                .map_err(|e| e.to_string())?
-                .run()
-                .map_err(|e| e.to_string())
-        });
-    match result {
-        Ok(run) => Row::of_run(study, metrics, k, values, &run),
-        Err(e) => Row::failed(k, values, &e),
-    }
+    let (values, setup) = lanes::variant_setup(study, k, plan);
+    let result = setup.and_then(|s| s.run().map_err(|e| e.to_string()));
+    lanes::row_of(study, metrics, k, values, result)
 }
 
 /// Runs variants `start..` of the study in parallel chunks and gives each chunk's rows,
@@ -179,6 +162,17 @@ pub fn stream_span(
     sinks: &mut [&mut dyn RowSink],
     plan: &Planner<'_>,
 ) -> Result<(), SweepError> {
+    stream_in(study, span, sinks, plan, Lanes::Auto)
+}
+
+/// [`stream_span`] in SIMD `lanes` where the variants allow (docs/studies.md).
+fn stream_in(
+    study: &Study,
+    span: Range<u64>,
+    sinks: &mut [&mut dyn RowSink],
+    plan: &Planner<'_>,
+    lanes: Lanes,
+) -> Result<(), SweepError> {
     let metrics = study.metric_columns();
     let total = span.end;
     let mut k0 = span.start;
@@ -186,10 +180,7 @@ pub fn stream_span(
         // Chunks end on multiples of CHUNK, so that a shard's checksum blocks line up
         // with those of a run on one machine.
         let k1 = ((k0 / CHUNK + 1) * CHUNK).min(total);
-        let rows: Vec<Row> = (k0..k1)
-            .into_par_iter()
-            .map(|k| evaluate_planned(study, &metrics, k, plan))
-            .collect();
+        let rows = lanes::rows(study, &metrics, k0..k1, plan, lanes).0;
         for s in sinks.iter_mut() {
             s.put(&rows)?;
         }
@@ -281,7 +272,7 @@ fn run_round(
         sinks.push(c);
     }
     let plan = |s: &ValidScenario| s.setup();
-    stream_span(study, start..span.end, &mut sinks, &plan)?;
+    stream_in(study, start..span.end, &mut sinks, &plan, opts.lanes)?;
     Ok(tally.into_round(file, kept.0))
 }
 
