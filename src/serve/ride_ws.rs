@@ -5,7 +5,7 @@
 use super::Shared;
 use super::error::ApiError;
 use super::request::{self, ScenarioReq};
-use crate::app::ride::{Frame, Ride};
+use crate::app::ride::{Frame, MAX_YAW_RATE, Ride};
 use crate::control::SPEED_LIMIT;
 use crate::output::animate::Scene;
 use crate::scenario::ValidScenario;
@@ -150,12 +150,18 @@ fn hello(b: &Built) -> Value {
     let setup = ride.setup();
     let (fwd, back) = ride.limits();
     let scene = scene(b, &ride.now());
+    let channels = ride.channels();
+    let mut units = json!({"t": "s", "speed": "m/s", "lean": "rad", "current": "A",
+        "force": ride.command_unit(), "target_yaw_rate": "rad/s", "lateral_limit": "m/s^2"});
+    for c in channels {
+        units[c.name] = json!(c.unit);
+    }
     json!({
         "type": "hello", "model": setup.model.name(), "dt": FRAME, "speed_limit": SPEED_LIMIT,
-        "governed": [fwd, back],
-        "channels": ["x", "xdot", "theta", "thetadot"],
-        "units": {"t": "s", "x": "m", "xdot": "m/s", "theta": "rad", "thetadot": "rad/s",
-                  "speed": "m/s", "lean": "rad", "current": "A", "force": "N"},
+        "governed": [fwd, back], "lateral_limit": ride.lateral_limit(),
+        "max_yaw_rate": ride.lateral_limit().map(|_| MAX_YAW_RATE),
+        "channels": channels.iter().map(|c| c.name).collect::<Vec<_>>(),
+        "units": units,
         "bodies": scene.bodies, "geometry": scene.geometry,
     })
 }
@@ -165,9 +171,10 @@ fn frame_json(b: &Built, f: &Frame, wall: f64, paused: bool, factor: f64) -> Val
     json!({
         "type": "frame", "t": f.t, "wall": wall, "state": &f.state[..], "speed": f.speed, "lean": f.lean,
         "force": f.force, "current": f.current, "target_speed": f.target_speed,
-        "governed_speed": f.governed_speed, "saturated": f.saturated, "at_speed_limit": f.at_speed_limit,
+        "governed_speed": f.governed_speed, "target_yaw_rate": f.target_yaw_rate,
+        "saturated": f.saturated, "at_speed_limit": f.at_speed_limit,
         "paused": paused, "factor": factor,
-        "pose": {"x": f.state[0], "y": 0.0, "psi": 0.0, "theta": f.state[2], "bodies": poses(&scene)},
+        "pose": {"x": f.pose[0], "y": f.pose[1], "psi": f.pose[2], "theta": f.pose[3], "bodies": poses(&scene)},
     })
 }
 
@@ -214,11 +221,11 @@ fn apply(s: &Shared, live: &mut Live, text: &str) -> Result<Option<Value>, ApiEr
             };
             live.built.ride.command(v);
         }
-        // The planar models do not turn: steering is for the spatial model.
         ClientMsg::Steer { value } if !(-1.0..=1.0).contains(&value) => {
             return Err(ApiError::bad("value", "steer: value must be in [-1, 1]"));
         }
-        ClientMsg::Steer { .. } => {}
+        // The planar models do not turn: the ride ignores it there.
+        ClientMsg::Steer { value } => live.built.ride.steer(value),
         ClientMsg::Push { force, duration } => {
             let (f, d) = (force.unwrap_or(150.0), duration.unwrap_or(0.2));
             if !(f.is_finite() && f.abs() <= 5000.0 && d > 0.0 && d <= 5.0) {

@@ -4,6 +4,8 @@
 //     whose numbers equal `dicycle simulate --format json`'s to the digits shown;
 //   - the share link reproduces the view (the same end state, the same overlays);
 //   - Ride: holding W for 3 s makes the speed rise and stay at or under 20 km/h, the rider up;
+//     with scenarios/slalom.toml (the spatial model) D steers right (the heading falls) and
+//     the view takes the trail camera;
 //   - Studies: the Table 5 study runs to 100 % with the CLI's best variant;
 //   - no console error, no page error; screenshots in OUTDIR.
 // It prints, as figures, the slider-change-to-redrawn-plot latency (p50, p95 over 50
@@ -125,6 +127,23 @@ try {
   if (r.ended) fail("ride", `the rider fell: ${JSON.stringify(r.ended)}`);
   if (r.m) console.log(`lab: ride ${r.m.frames} frames in ${r.m.wall.toFixed(2)} s wall: ${r.m.fps.toFixed(1)} frames/s received, ${(r.m.painted / r.m.wall).toFixed(1)} painted/s; simulated ${r.m.sim.toFixed(3)} s, drift from the wall clock ${(1000 * r.m.drift).toFixed(1)} ms`);
   await ride.screenshot({ path: `${outDir}/lab-ride.png`, fullPage: true });
+
+  // Ride the spatial model: W for 1.5 s, then D as well for 1.5 s.
+  await ride.selectOption("#ride-scenario", "scenarios/slalom.toml");
+  await ride.click("#ride-start");
+  await ride.waitForFunction(() => { const r = window.dicycleLab.pages.ride; return r.hello && r.hello.model === "spatial" && r.stats.frames > 30; }, null, { timeout: 30000 });
+  await ride.keyboard.down("w");
+  await ride.waitForTimeout(1500);
+  await ride.keyboard.down("d");
+  await ride.waitForTimeout(1500);
+  await ride.keyboard.up("d");
+  await ride.keyboard.up("w");
+  const turn = await ride.evaluate(() => { const p = window.dicycleLab.pages.ride; return { psi: p.last.pose.psi, speed: p.last.speed, ended: p.ended || null, spatial: p.viewer.spatial, view: p.viewer.view }; });
+  if (!(turn.psi < -0.3)) fail("ride spatial", `holding D 1.5 s: heading ${turn.psi} rad, want a right turn (< -0.3)`);
+  if (!turn.spatial || turn.view !== "trail") fail("ride spatial", `the view is ${turn.view} (spatial: ${turn.spatial}), want the trail camera`);
+  if (turn.ended) fail("ride spatial", `the ride ended: ${JSON.stringify(turn.ended)}`);
+  console.log(`lab: spatial ride, W 1.5 s then D 1.5 s: heading ${turn.psi.toFixed(3)} rad at ${turn.speed.toFixed(2)} m/s`);
+  await ride.screenshot({ path: `${outDir}/lab-ride-spatial.png`, fullPage: true });
   await ride.close();
 
   // Studies: Table 5 to 100 %, the CLI's best variant.

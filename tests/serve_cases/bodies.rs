@@ -58,14 +58,6 @@ fn simulate_gives_the_players_bodies_and_poses() {
     assert!(plain.get("player").is_none(), "off by default");
 }
 
-/// The next message of `ty`.
-fn next(ws: &mut std::net::TcpStream, ty: &str) -> Value {
-    (0..600)
-        .map(|_| ws_recv(ws))
-        .find(|m| m["type"] == ty)
-        .unwrap_or_else(|| panic!("no {ty} message"))
-}
-
 /// The ride's `hello` carries the bodies' shapes and each frame every body's pose, the
 /// same bodies `simulate --animate` draws: the multibody tree's, the sketch otherwise.
 /// The wheels sit on the axle: at the frame's x, one wheel radius up.
@@ -78,14 +70,14 @@ fn ride_frames_carry_the_bodies_poses() {
     for model in ["multibody", "nonlinear"] {
         let start = json!({"type": "start", "scenario": {"set": {"model": model}}});
         ws_send(&mut ws, &start.to_string());
-        let hello = next(&mut ws, "hello");
+        let hello = ws_next(&mut ws, "hello");
         let bodies = hello["bodies"].as_array().expect("bodies");
         assert!(bodies.len() >= 3, "{model}: {}", hello["bodies"]);
         assert!(bodies.iter().all(|b| b["shape"].is_object()), "{model}");
         ws_send(&mut ws, r#"{"type": "command", "lean": 0.5}"#);
-        let mut frame = next(&mut ws, "frame");
+        let mut frame = ws_next(&mut ws, "frame");
         while frame["t"].as_f64().unwrap() < 0.5 {
-            frame = next(&mut ws, "frame");
+            frame = ws_next(&mut ws, "frame");
         }
         let poses = frame["pose"]["bodies"].as_array().expect("pose.bodies");
         assert_eq!(poses.len(), bodies.len(), "{model}");

@@ -196,3 +196,11 @@ pub fn ws_recv(s: &mut TcpStream) -> serde_json::Value {
     s.read_exact(&mut data).expect("ws data");
     serde_json::from_slice(&data).unwrap_or(serde_json::Value::Null)
 }
+
+/// The next message of type `ty`, within 600 messages.
+pub fn ws_next(s: &mut TcpStream, ty: &str) -> serde_json::Value {
+    (0..600)
+        .map(|_| ws_recv(s))
+        .find(|m| m["type"] == ty)
+        .unwrap_or_else(|| panic!("no {ty} message"))
+}

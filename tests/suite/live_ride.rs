@@ -1,7 +1,7 @@
 //! The live ride (`app::ride`, the web lab's Ride page): its physics against the
 //! governor's limit and against one run of the same command history.
 
-use dicycle::app::ride::Ride;
+use dicycle::app::ride::{MAX_YAW_RATE, Ride, YAW_RATE_RAMP};
 use dicycle::app::{self, ScenarioSpec};
 use dicycle::control::SPEED_LIMIT;
 use dicycle::sim::EndReason;
@@ -160,5 +160,179 @@ fn digital_ride_refuses_delay_and_noise() {
             .set(key, value);
         let e = Ride::new(&spec.resolve().expect("valid")).expect_err(key);
         assert!(e.to_string().starts_with(key), "{e}");
+    }
+}
+
+/// A spatial ride of `scenarios/turn-circle.toml` (its own rider commands are the ride's
+/// to give).
+fn spatial(sets: &[(&str, &str)]) -> Ride {
+    let mut spec = ScenarioSpec::new().file("scenarios/turn-circle.toml");
+    for (k, v) in sets {
+        spec = spec.set(k, v);
+    }
+    Ride::new(&spec.resolve().expect("valid")).expect("a spatial ride")
+}
+
+/// The table of a command that ramps at `rate` per second from 0 toward each
+/// `(t, target)` from its time on and then holds, to `t_end`: the points where its slope
+/// changes, as `rider.lean` or `rider.steer` takes it.
+fn ramp_table(events: &[(f64, f64)], rate: f64, t_end: f64) -> String {
+    let mut points = vec![[0.0, 0.0]];
+    let mut value = 0.0f64;
+    for (i, &(from, target)) in events.iter().enumerate() {
+        let to = events.get(i + 1).map_or(t_end, |e| e.0);
+        if from > points[points.len() - 1][0] {
+            points.push([from, value]);
+        }
+        let reach = from + (target - value).abs() / rate;
+        if reach < to {
+            if reach > from {
+                points.push([reach, target]);
+            }
+            value = target;
+        } else {
+            value += (target - value).signum() * rate * (to - from);
+        }
+    }
+    if points[points.len() - 1][0] < t_end {
+        points.push([t_end, value]);
+    }
+    let body: Vec<String> = points
+        .iter()
+        .map(|p| format!("[{:e}, {:e}]", p[0], p[1]))
+        .collect();
+    format!("{{ kind = \"table\", points = [{}] }}", body.join(", "))
+}
+
+/// Frames of 1/60 s with a history of speed and steer commands trace the one run of the
+/// same history written as the scenario's `rider.lean` and `rider.steer` tables (ramps at
+/// the ride's rates: 0.5 m/s² of speed, `YAW_RATE_RAMP` of yaw rate), all eight states
+/// to 1e-5.
+#[test]
+fn spatial_frames_equal_one_run_of_the_command_history() {
+    let (lean_gain, steer_gain) = (30.0, 2.0);
+    let mut r = spatial(&[]);
+    // (time [s], speed [m/s] or steer −1…1)
+    let speeds = [(0.0, 3.0), (5.5, 1.5)];
+    let steers = [(2.0, -0.5), (4.0, 0.3), (6.0, 0.0)];
+    let (mut lean_events, mut steer_events) = (vec![], vec![]);
+    let mut frame = r.now();
+    for k in 0..(7.5 / FRAME).round() as usize {
+        let t = k as f64 * FRAME;
+        for &(at, v) in &speeds {
+            if (t - at).abs() < 0.5 * FRAME {
+                r.command(v);
+                lean_events.push((r.time(), v / lean_gain));
+            }
+        }
+        for &(at, s) in &steers {
+            if (t - at).abs() < 0.5 * FRAME {
+                r.steer(s);
+                steer_events.push((r.time(), -s * MAX_YAW_RATE / steer_gain));
+            }
+        }
+        frame = r.step(FRAME).expect("steps");
+        assert_eq!(frame.ended, None, "ended at t = {}", frame.t);
+    }
+    let t_end = frame.t;
+    let spec = ScenarioSpec::new()
+        .file("scenarios/turn-circle.toml")
+        .set(
+            "rider.lean",
+            &ramp_table(&lean_events, 0.5 / lean_gain, t_end),
+        )
+        .set(
+            "rider.steer",
+            &ramp_table(&steer_events, YAW_RATE_RAMP / steer_gain, t_end),
+        )
+        .set("stop.t_end", &t_end.to_string());
+    let sim = app::simulate(app::Simulate::new(spec.resolve().expect("valid"))).expect("runs");
+    let end = sim.run.end;
+    assert_eq!(end.reason, EndReason::TEnd);
+    assert!(
+        frame.pose[2] > 0.3,
+        "turned left on the whole: {:?}",
+        frame.pose
+    );
+    for (i, (a, b)) in frame.state.iter().zip(end.state.iter()).enumerate() {
+        assert!(
+            (a - b).abs() < 1e-5 * b.abs().max(1.0),
+            "state {i}: {a} vs {b}"
+        );
+    }
+}
+
+/// Constant steer: the axle midpoint settles on the circle of radius v/ψ̇ (3 m/s at
+/// 0.5 rad/s to the left: 6 m), its speed and yaw rate on the commands. The diameter is
+/// the distance between the points half a lap (π/ψ̇) apart.
+#[test]
+fn spatial_constant_steer_rides_the_circle_of_radius_v_over_yaw_rate() {
+    let (v, yaw_rate) = (3.0, 0.5);
+    let mut r = spatial(&[]);
+    r.command(v);
+    r.steer(-yaw_rate / MAX_YAW_RATE);
+    let mut track = vec![];
+    let mut f = r.now();
+    while f.t < 45.0 - 1e-9 {
+        f = r.step(FRAME).expect("steps");
+        assert_eq!(f.ended, None, "ended at t = {}", f.t);
+        if f.t > 30.0 {
+            track.push((f.t, f.pose));
+        }
+    }
+    let radius = v / yaw_rate;
+    let half = (std::f64::consts::PI / yaw_rate / FRAME).round() as usize;
+    let mut worst = 0.0f64;
+    for (a, b) in track.iter().zip(&track[half..]) {
+        let d = ((a.1[0] - b.1[0]).powi(2) + (a.1[1] - b.1[1]).powi(2)).sqrt();
+        // The frames half a lap apart, to within the time of a frame's rounding.
+        let angle = (b.0 - a.0) * yaw_rate;
+        worst = worst.max((d / (2.0 * (0.5 * angle).sin()) - radius).abs());
+    }
+    assert!(worst < 1e-4 * radius, "radius off by {worst} m");
+    assert!((f.speed - v).abs() < 1e-5, "speed {}", f.speed);
+    assert!(
+        (f.state[7] - yaw_rate).abs() < 1e-5,
+        "yaw rate {}",
+        f.state[7]
+    );
+    assert!((f.target_yaw_rate - yaw_rate).abs() < 1e-12);
+}
+
+/// Full speed ahead for 14 s, then full steer right for 8 s: the rider stays up, the
+/// speed never passes 20 km/h, the turn goes right (ψ falls), and the lateral
+/// acceleration stays near the 0.3 g the yaw-rate command is clipped to.
+#[test]
+fn spatial_full_lean_and_steer_stay_within_the_limits() {
+    let mut r = spatial(&[]);
+    r.command(SPEED_LIMIT);
+    let (mut peak, mut lateral) = (0.0f64, 0.0f64);
+    let mut f = r.now();
+    for k in 0..(22.0 / FRAME).round() as usize {
+        if k == (14.0 / FRAME).round() as usize {
+            r.steer(1.0);
+        }
+        f = r.step(FRAME).expect("steps");
+        assert_eq!(f.ended, None, "ended at t = {}", f.t);
+        peak = peak.max(f.speed.abs());
+        lateral = lateral.max((f.state[1] * f.state[7]).abs());
+    }
+    assert!(peak <= SPEED_LIMIT * (1.0 + 1e-6), "peak {peak} m/s");
+    assert!(f.speed > 0.9 * SPEED_LIMIT, "settled at {} m/s", f.speed);
+    assert!(f.state[7] < -0.3, "turning right: yaw rate {}", f.state[7]);
+    let limit = r.lateral_limit().expect("a spatial ride");
+    assert!(limit <= 0.3 * 9.81 + 1e-9, "clipped to {limit}");
+    assert!(lateral <= 0.3 * 9.81 * 1.01, "lateral {lateral} m/s^2");
+}
+
+/// The planar models do not turn: steer changes nothing there.
+#[test]
+fn planar_ride_ignores_steer() {
+    let (mut a, mut b) = (ride(&[]), ride(&[]));
+    a.command(2.0);
+    b.command(2.0);
+    b.steer(1.0);
+    for _ in 0..30 {
+        assert_eq!(a.step(FRAME).expect("steps"), b.step(FRAME).expect("steps"));
     }
 }

@@ -97,7 +97,7 @@ export class RidePage {
       this.hello = m;
       this.limit = m.speed_limit;
       this.parts = null;
-      say(`ride: ${m.model} model, frames every ${(1000 * m.dt).toFixed(1)} ms`);
+      say(`ride: ${m.model} model, frames every ${(1000 * m.dt).toFixed(1)} ms` + (m.model === "spatial" ? "; A and D steer" : ""));
     } else if (m.type === "frame") this.frame(m);
     else if (m.type === "end") {
       this.endEl.hidden = false;
@@ -162,12 +162,16 @@ export class RidePage {
       pose = sketchPose(this.parts, 0.127, f.state[0], f.lean);
     }
     const fr = { t: f.t, x: f.state[0], xdot: f.speed, theta: f.state[2], pose };
-    if (this.hello.model === "spatial") Object.assign(fr, { px: p.x, py: p.y, yaw: p.psi });
-    // A new session (hello) may bring other bodies: the view takes them.
+    const spatial = this.hello.model === "spatial";
+    if (spatial) Object.assign(fr, { px: p.x, py: p.y, yaw: p.psi });
+    // A new session (hello) may bring other bodies: the view takes them. A spatial run
+    // (px, py, yaw) gets the viewer's heading cameras, and starts on the trail camera.
     if (!this.viewer || this.shown !== this.hello) {
       const run = { title: "ride", t: [f.t], x: [fr.x], xdot: [fr.xdot], theta: [fr.theta], end: { reason: "", t: f.t }, bodies, poses: [pose], geometry: this.hello.geometry };
+      if (spatial) Object.assign(run, { px: [fr.px], py: [fr.py], yaw: [fr.yaw] });
       if (!this.viewer) this.viewer = new Viewer(document.getElementById("ride-view"), run, { live: true });
       else this.viewer.setRun(run);
+      if (spatial && this.viewer.view !== "trail") { this.viewer.camSel.value = "trail"; this.viewer.setView("trail"); }
       this.shown = this.hello;
     }
     this.viewer.draw(fr, false);
