@@ -336,3 +336,22 @@ fn planar_ride_ignores_steer() {
         assert_eq!(a.step(FRAME).expect("steps"), b.step(FRAME).expect("steps"));
     }
 }
+
+/// A push forward on the spatial ride at rest: it moves and the controller brings it
+/// back to rest at its references (x_ref = 0, ψ_ref = 0); reset starts it again.
+#[test]
+fn spatial_push_recovers_and_reset_restarts() {
+    let mut r = spatial(&[]);
+    r.push(100.0, 0.2);
+    let (mut moved, mut f) = (0.0f64, r.now());
+    for _ in 0..(20.0 / FRAME) as usize {
+        f = r.step(FRAME).expect("steps");
+        moved = moved.max(f.state[0].abs());
+    }
+    assert_eq!(f.ended, None);
+    assert!(moved > 0.05, "the push moved it {moved} m");
+    assert!(f.speed.abs() < 1e-3 && f.state[0].abs() < 1e-2, "{f:?}");
+    assert!(f.pose[2].abs() < 1e-9, "no turn: {:?}", f.pose);
+    r.reset();
+    assert_eq!((r.time(), r.now().state), (0.0, r.setup().y0));
+}
