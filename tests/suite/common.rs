@@ -67,6 +67,13 @@ pub fn fresh_dir(tag: &str) -> std::path::PathBuf {
     dir
 }
 
+/// A bundled study's file, `studies/NAME`.
+pub fn study_file(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(name)
+}
+
 /// `∫ₐᵇ f` by adaptive Simpson to `tol`: the recursion narrows in on kinks.
 pub fn quad(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
     /// One interval: its ends, f at its ends and middle, and its Simpson estimate.

@@ -1,22 +1,13 @@
 //! Sharding for a cluster scheduler: the slices, their manifests, `merge` (the same bytes
 //! as one machine, every refusal with exit 2), resume per shard, the Monte Carlo.
 
-use crate::common::dicycle;
+use crate::common::{dicycle, study_file};
 use dicycle::app::{self, Merged};
 use dicycle::study::shard::{Manifest, Shard, Source};
 use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dicycle-shard-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn study_file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(name)
+    crate::common::fresh_dir(&format!("shard-{name}"))
 }
 
 const FILES: [&str; 4] = [

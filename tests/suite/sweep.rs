@@ -1,9 +1,9 @@
 //! Sweeps: against the scipy reference, streaming, failures, and resume after a real kill.
 
 use crate::common;
-use common::{load_json, rel_err};
+use common::{load_json, rel_err, study_file};
 use dicycle::study::{Study, sweep};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -12,16 +12,7 @@ fn bin() -> Command {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dicycle-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn study_file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(name)
+    crate::common::fresh_dir(&format!("sweep-{name}"))
 }
 
 /// The best variant and every feasibility flag agree with scipy DOP853 on the same grid.
