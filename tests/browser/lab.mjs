@@ -125,7 +125,7 @@ try {
   if (!(speeds[speeds.length - 1] > v0 + 0.5)) fail("ride", `holding W 3 s: speed ${v0} → ${speeds[speeds.length - 1]} m/s`);
   if (!(r.max <= 20 + 1e-6)) fail("ride", `speed reached ${r.max} km/h, over the 20 km/h limit`);
   if (r.ended) fail("ride", `the rider fell: ${JSON.stringify(r.ended)}`);
-  if (r.m) console.log(`lab: ride ${r.m.frames} frames in ${r.m.wall.toFixed(2)} s wall: ${r.m.fps.toFixed(1)} frames/s received, ${(r.m.painted / r.m.wall).toFixed(1)} painted/s; simulated ${r.m.sim.toFixed(3)} s, drift from the wall clock ${(1000 * r.m.drift).toFixed(1)} ms`);
+  if (r.m) console.log(`lab: ride ${r.m.frames} frames in ${r.m.wall.toFixed(2)} s wall: ${r.m.fps.toFixed(1)} frames/s received, ${(r.m.painted / r.m.wall).toFixed(1)} painted/s; simulated ${r.m.sim.toFixed(3)} s in ${r.m.server.toFixed(3)} s of the server's wall clock: drift ${(1000 * r.m.drift).toFixed(1)} ms`);
   await ride.screenshot({ path: `${outDir}/lab-ride.png`, fullPage: true });
 
   // Ride the spatial model: W for 1.5 s, then D as well for 1.5 s.

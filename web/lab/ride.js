@@ -108,10 +108,11 @@ export class RidePage {
 
   frame(f) {
     const now = performance.now() / 1000, s = this.stats;
-    if (s.first === null) { s.first = f.t; s.wall0 = now; }
+    if (s.first === null) { s.first = f.t; s.wall0 = now; s.server0 = f.wall; }
     s.frames++;
     s.last = f.t;
     s.wallLast = now;
+    s.serverLast = f.wall;
     this.last = f;
     const h = this.hist;
     h.t.push(f.t); h.speed.push(f.speed * 3.6); h.lean.push(f.lean * 180 / Math.PI);
@@ -182,7 +183,9 @@ export class RidePage {
   measure() {
     const s = this.stats;
     if (s.frames < 2) return null;
-    const wall = s.wallLast - s.wall0, sim = s.last - s.first;
-    return { frames: s.frames, fps: (s.frames - 1) / wall, painted: (this.painted || 0) - (s.painted0 || 0), wall, sim, drift: sim - wall * (this.last ? this.last.factor : 1) };
+    // The drift is taken on the server's clock (each frame's `wall`): the page's own clock
+    // reads late whenever painting holds its main thread and frames queue.
+    const wall = s.wallLast - s.wall0, sim = s.last - s.first, server = s.serverLast - s.server0;
+    return { frames: s.frames, fps: (s.frames - 1) / wall, painted: (this.painted || 0) - (s.painted0 || 0), wall, sim, server, drift: sim - server * (this.last ? this.last.factor : 1) };
   }
 }
