@@ -138,9 +138,10 @@ try {
   await ride.waitForTimeout(1500);
   await ride.keyboard.up("d");
   await ride.keyboard.up("w");
-  const turn = await ride.evaluate(() => { const p = window.dicycleLab.pages.ride; return { psi: p.last.pose.psi, speed: p.last.speed, ended: p.ended || null, spatial: p.viewer.spatial, view: p.viewer.view }; });
+  const turn = await ride.evaluate(() => { const p = window.dicycleLab.pages.ride; return { psi: p.last.pose.psi, speed: p.last.speed, ended: p.ended || null, spatial: p.viewer.spatial, view: p.viewer.view, leanAxis: p.scopes.lean.plot.axes[1].label }; });
   if (!(turn.psi < -0.3)) fail("ride spatial", `holding D 1.5 s: heading ${turn.psi} rad, want a right turn (< -0.3)`);
   if (!turn.spatial || turn.view !== "trail") fail("ride spatial", `the view is ${turn.view} (spatial: ${turn.spatial}), want the trail camera`);
+  if (turn.leanAxis !== "lean \u03b8 [deg]") fail("ride spatial", `the lean scope is labelled ${turn.leanAxis}; the spatial frames' lean is θ`);
   if (turn.ended) fail("ride spatial", `the ride ended: ${JSON.stringify(turn.ended)}`);
   console.log(`lab: spatial ride, W 1.5 s then D 1.5 s: heading ${turn.psi.toFixed(3)} rad at ${turn.speed.toFixed(2)} m/s`);
   await ride.screenshot({ path: `${outDir}/lab-ride-spatial.png`, fullPage: true });

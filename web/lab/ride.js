@@ -97,6 +97,10 @@ export class RidePage {
       this.hello = m;
       this.limit = m.speed_limit;
       this.parts = null;
+      // The frames' `lean` is θ + β on the planar models and θ on the spatial one.
+      const lean = this.scopes.lean;
+      lean.label = m.model === "spatial" ? "lean \u03b8 [deg]" : "lean \u03b8 + \u03b2 [deg]";
+      lean.names = null;
       say(`ride: ${m.model} model, frames every ${(1000 * m.dt).toFixed(1)} ms` + (m.model === "spatial" ? "; A and D steer" : ""));
     } else if (m.type === "frame") this.frame(m);
     else if (m.type === "end") {
