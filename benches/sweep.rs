@@ -102,16 +102,7 @@ fn solves_only(c: &mut Criterion, study: &Study) {
 
 /// No files, no progress, no rows kept.
 fn quiet() -> sweep::Options<'static> {
-    sweep::Options {
-        out: None,
-        resume: false,
-        progress: None,
-        keep_rows: false,
-        cancel: None,
-        lanes: Default::default(),
-        shard: None,
-        parquet: false,
-    }
+    sweep::Options::default()
 }
 
 // No HTML plots: criterion draws them with plotters, whose text would need a system font

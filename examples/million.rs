@@ -48,13 +48,9 @@ fn main() {
         &study,
         &sweep::Options {
             out: Some(&out),
-            resume: false,
             progress: Some(&tell),
-            keep_rows: false,
-            cancel: None,
-            lanes: Default::default(),
-            shard: None,
             parquet,
+            ..Default::default()
         },
     )
     .expect("sweep runs");

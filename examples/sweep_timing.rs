@@ -20,16 +20,7 @@ fn main() {
     ];
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/table5-iteration1.toml");
     let study = Study::load(&path, &sets).expect("bundled study loads");
-    let opts = sweep::Options {
-        out: None,
-        resume: false,
-        progress: None,
-        keep_rows: false,
-        cancel: None,
-        lanes: Default::default(),
-        shard: None,
-        parquet: false,
-    };
+    let opts = sweep::Options::default();
     let mut times = Vec::with_capacity(repeats);
     let mut summary = None;
     for _ in 0..repeats {

@@ -37,7 +37,7 @@ pub enum SweepError {
     Cancelled,
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 pub struct Options<'a> {
     pub out: Option<&'a Path>,
     pub resume: bool,

@@ -13,14 +13,9 @@ use dicycle::study::{Study, lanes::lane_work, sweep};
 /// round-trip digits, so equal text is equal bits.
 fn swept(study: &Study, lanes: Lanes) -> String {
     let opts = sweep::Options {
-        out: None,
-        resume: false,
-        progress: None,
         keep_rows: true,
-        cancel: None,
-        shard: None,
-        parquet: false,
         lanes,
+        ..Default::default()
     };
     let summary = sweep::sweep(study, &opts).unwrap();
     let rows: Vec<String> = summary

@@ -68,16 +68,7 @@ fn beats_a_fine_grid_along_the_speed_limit_next_to_the_ridge() {
                 "{ from = 250, to = 258, step = 1 }",
             ),
     );
-    let opts = sweep::Options {
-        out: None,
-        resume: false,
-        progress: None,
-        keep_rows: false,
-        cancel: None,
-        lanes: Default::default(),
-        shard: None,
-        parquet: false,
-    };
+    let opts = sweep::Options::default();
     let grid = sweep::sweep(&fine, &opts).unwrap().to_json();
     let (best, grid_best) = (
         v["best"]["end.x"].as_f64().unwrap(),

@@ -70,13 +70,8 @@ fn the_memory_sink_sees_what_variants_csv_holds() {
     let dir = fresh_dir("rows-memory");
     let opts = sweep::Options {
         out: Some(&dir),
-        resume: false,
-        progress: None,
         keep_rows: true,
-        cancel: None,
-        lanes: Default::default(),
-        shard: None,
-        parquet: false,
+        ..Default::default()
     };
     let summary = sweep::sweep(&s, &opts).unwrap();
     let mut mem = MemorySink::default();

@@ -31,13 +31,7 @@ fn table5_iteration1_matches_the_reference() {
         &study,
         &sweep::Options {
             out: Some(&dir),
-            resume: false,
-            progress: None,
-            keep_rows: false,
-            cancel: None,
-            lanes: Default::default(),
-            shard: None,
-            parquet: false,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -270,20 +264,7 @@ fn failed_variants_are_recorded_and_the_sweep_goes_on() {
 #[test]
 fn table4_boundaries_are_the_physical_ones() {
     let study = Study::load(&study_file("table4.toml"), &[]).unwrap();
-    let s = sweep::sweep(
-        &study,
-        &sweep::Options {
-            out: None,
-            resume: false,
-            progress: None,
-            keep_rows: false,
-            cancel: None,
-            lanes: Default::default(),
-            shard: None,
-            parquet: false,
-        },
-    )
-    .unwrap();
+    let s = sweep::sweep(&study, &sweep::Options::default()).unwrap();
     let b = &s.boundaries;
     assert_eq!(b.len(), 3, "{b:?}");
     let k = dicycle::vehicle::Vehicle::default().constants();
