@@ -22,6 +22,7 @@ use rand_pcg::rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::cell::{Cell, RefCell};
 use std::f64::consts::TAU;
+use std::sync::{Arc, Mutex};
 
 /// The pitch and pitch-rate sensors the digital controller reads: the scenario's
 /// `[sensor]` table.
@@ -159,6 +160,8 @@ impl Law<'_> {
 #[derive(Debug, Clone)]
 struct Queue {
     next: u64,
+    /// A command is held: the first sample's, until the first takes effect.
+    primed: bool,
     noise: Noise,
     /// (when it takes effect, the command), oldest at `head`.
     pending: [(f64, Held); MAX_PENDING],
@@ -186,11 +189,41 @@ impl<'a> Hold<'a> {
             held: Cell::new(Held::default()),
             queue: RefCell::new(Queue {
                 next: 0,
+                primed: false,
                 noise: Noise::new(sampling.sensor),
                 pending: [(0.0, Held::default()); MAX_PENDING],
                 head: 0,
                 len: 0,
             }),
+        }
+    }
+
+    /// A controller that goes on from `carry`, the end of a solve whose end time is this
+    /// solve's t = 0: its held command, its commands in flight and its sensors' draws.
+    pub fn resume(law: Law<'a>, roles: Roles, sampling: Sampling, carry: Carry) -> Self {
+        Hold {
+            law,
+            roles,
+            sampling,
+            held: Cell::new(carry.held),
+            queue: RefCell::new(carry.queue),
+        }
+    }
+
+    /// What a solve that goes on from `t_end` needs ([`Hold::resume`]): the times
+    /// shifted by −t_end, the sample counter restarted where instant 0 is t_end.
+    pub fn carry(&self, t_end: f64) -> Carry {
+        let mut queue = self.queue.borrow().clone();
+        let s = self.sampling;
+        // Whole periods from t_end to the next sample not taken (0 unless taken early).
+        queue.next = ((s.instant(queue.next) - t_end) * s.rate).round().max(0.0) as u64;
+        for i in 0..queue.len {
+            let slot = &mut queue.pending[(queue.head + i) % MAX_PENDING];
+            slot.0 -= t_end;
+        }
+        Carry {
+            held: self.held.get(),
+            queue,
         }
     }
 
@@ -225,8 +258,9 @@ impl<'a> Hold<'a> {
             read[r.theta] += e_pitch;
             read[r.thetadot] += e_rate;
             let cmd = self.law.command(tk, read.as_slice(), r);
-            if q.next == 0 {
+            if !q.primed {
                 self.held.set(cmd);
+                q.primed = true;
             }
             assert!(
                 q.len < MAX_PENDING,
@@ -242,5 +276,48 @@ impl<'a> Hold<'a> {
             q.head = (q.head + 1) % MAX_PENDING;
             q.len -= 1;
         }
+    }
+}
+
+/// The state of a digital controller at the end of a solve, for the solve that goes on
+/// from there ([`Hold::carry`], [`Hold::resume`]).
+#[derive(Debug, Clone)]
+pub struct Carry {
+    held: Held,
+    queue: Queue,
+}
+
+/// Hands a digital controller from one solve of a setup to the next solve that continues
+/// it (the live ride's frames, `app::ride`): the solve starts from the [`Carry`] it holds
+/// (a fresh controller when empty) and leaves its own end there. Clones share the cell.
+#[derive(Debug, Clone, Default)]
+pub struct Handover(Arc<Mutex<Option<Carry>>>);
+
+impl Handover {
+    /// Takes what the last solve left (None: start afresh).
+    pub fn take(&self) -> Option<Carry> {
+        self.lock().take()
+    }
+
+    /// Leaves a solve's end for the next.
+    pub fn put(&self, carry: Carry) {
+        *self.lock() = Some(carry);
+    }
+
+    /// Forgets what is held: the next solve starts afresh.
+    pub fn clear(&self) {
+        *self.lock() = None;
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<Carry>> {
+        // A panic while held leaves a Carry that is whole (it is only moved in or out).
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// The same cell (a setup and its clones).
+impl PartialEq for Handover {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
     }
 }

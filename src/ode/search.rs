@@ -8,6 +8,7 @@
 //! there completely; a cheap bound on the polynomial skips the isolation on the steps
 //! where g cannot reach zero, which is almost all of them.
 
+use super::State;
 use super::events::{Direction, EventSpec, Events, INTERIOR_SAMPLES, LinearForm, MAX_EVENTS};
 use super::find_root;
 use super::poly::{MAX_DEGREE, Poly};
@@ -60,6 +61,8 @@ pub struct Search<'e, Ev: ?Sized, const N: usize> {
     events: &'e Ev,
     n: usize,
     forms: [Option<LinearForm<N>>; MAX_EVENTS],
+    /// `(|a|, |b|)` of each form, for [`quick_bound`].
+    abs: [(State<N>, State<N>); MAX_EVENTS],
 }
 
 /// Whether a root with g of sign `before` just ahead of it counts for `dir`.
@@ -81,6 +84,37 @@ fn crosses(dir: Direction, g0: f64, g1: f64) -> bool {
     }
 }
 
+/// Per state component, `(Σ_j |Y_j|, Σ_{j≥1} (j+1)·|Y_j|)` over the step's dense
+/// coefficients: what [`quick_bound`] weighs with each form's `|a|` and `|b|`.
+fn abs_sums<const N: usize, const D: usize>(coef: &[State<N>; D]) -> (State<N>, State<N>) {
+    let mut y = coef[0].abs();
+    let mut dy = State::<N>::zeros();
+    for (j, c) in coef.iter().enumerate().skip(1) {
+        let a = c.abs();
+        y += a;
+        dy.axpy((j + 1) as f64, &a, 1.0);
+    }
+    (y, dy)
+}
+
+/// An upper bound on the step polynomial's [`Poly::variation_bound`] from the
+/// triangle inequality, `h·|a|·Σ|Y_j| + |b|·Σ(j+1)|Y_j| + |t-terms|`, four dot products
+/// where the polynomial costs 2·D. Widened by 1e-12 so that rounding cannot put it
+/// under the exact bound: a step it skips, the exact test skips too, so the roots and
+/// the runs are the same as without it.
+#[inline]
+fn quick_bound<const N: usize, const S: usize, const D: usize>(
+    a: &State<N>,
+    b: &State<N>,
+    sums: &(State<N>, State<N>),
+    c: &[f64; 3],
+    dense: &Dense<'_, N, S, D>,
+) -> f64 {
+    let h = dense.h();
+    let tp = time_poly(c, dense.t0, h);
+    (h * a.dot(&sums.0) + b.dot(&sums.1) + tp[1].abs() + tp[2].abs()) * (1.0 + 1e-12)
+}
+
 /// `c₀ + c₁t + c₂t²` with `t = t0 + h·s`, as coefficients in s.
 fn time_poly(c: &[f64; 3], t0: f64, h: f64) -> [f64; 3] {
     [
@@ -96,6 +130,7 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
             events,
             n,
             forms: [None; MAX_EVENTS],
+            abs: [(State::zeros(), State::zeros()); MAX_EVENTS],
         }
     }
 
@@ -104,6 +139,9 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         let mid = 0.5 * (t_start + t_end);
         for i in 0..self.n {
             self.forms[i] = self.events.linear(i, mid);
+            if let Some(f) = &self.forms[i] {
+                self.abs[i] = (f.a.abs(), f.b.abs());
+            }
         }
     }
 
@@ -119,12 +157,20 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         hits.terminal = None;
         let specs = self.events.specs();
         let mut coef = None;
+        let mut sums = None;
         for i in 0..self.n {
             let spec = &specs[i];
             let ends_cross = crosses(spec.direction, g_old[i], g_new[i]);
             let found = match &self.forms[i] {
                 Some(form) => {
                     let coef = coef.get_or_insert_with(|| dense.coefficients());
+                    if !ends_cross {
+                        let sums = sums.get_or_insert_with(|| abs_sums(coef));
+                        let (a, b) = &self.abs[i];
+                        if g_old[i].abs() > quick_bound(a, b, sums, &form.c, dense) {
+                            continue;
+                        }
+                    }
                     let p = Self::step_poly(form, dense, coef, g_old[i]);
                     // |p(s) − p(0)| ≤ Σ_{j≥1} |c_j| on [0, 1]: g cannot reach zero.
                     if !ends_cross && g_old[i].abs() > p.variation_bound() {
@@ -243,6 +289,65 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::State;
+    use super::super::events::{Events, LinearForm};
+    use super::super::solver::Dense;
+
+    /// splitmix64 in [-1, 1): deterministic, no dependency.
+    fn uniform(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+
+    /// The quick bound is never under the polynomial's own variation bound (so a step it
+    /// skips has no root), and equals it where no term cancels (so it is not loose).
+    #[test]
+    fn quick_bound_covers_the_step_polynomial() {
+        const S: usize = 7;
+        const D: usize = 4;
+        let mut seed = 7u64;
+        for trial in 0..2000 {
+            let same_sign = trial % 4 == 0;
+            let mut r = || {
+                let v = uniform(&mut seed) * 10f64.powf(3.0 * uniform(&mut seed));
+                if same_sign { v.abs() } else { v }
+            };
+            let y0 = State::<4>::from_fn(|_, _| r());
+            let k: [State<4>; S] = std::array::from_fn(|_| State::from_fn(|_, _| r()));
+            let p: [[f64; D]; S] = std::array::from_fn(|_| std::array::from_fn(|_| r()));
+            let form = LinearForm {
+                a: State::from_fn(|_, _| r()),
+                b: State::from_fn(|_, _| r()),
+                c: [r(), r(), r()],
+            };
+            let (t0, h) = (r().abs(), 1e-3 + r().abs());
+            let dense = Dense::<4, S, D> {
+                t0,
+                t1: t0 + h,
+                h,
+                y0: &y0,
+                k: &k,
+                p: &p,
+            };
+            let coef = dense.coefficients();
+            let exact = super::Search::<dyn Events<4>, 4>::step_poly(&form, &dense, &coef, 1.0)
+                .variation_bound();
+            let sums = super::abs_sums(&coef);
+            let (a, b) = (form.a.abs(), form.b.abs());
+            let quick = super::quick_bound(&a, &b, &sums, &form.c, &dense);
+            assert!(quick >= exact, "trial {trial}: {quick} < {exact}");
+            if same_sign {
+                assert!(
+                    quick <= exact * (1.0 + 1e-11),
+                    "trial {trial}: {quick} vs {exact}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn time_poly_matches_the_polynomial_in_t() {
         let c = [0.3, -1.2, 0.7];

@@ -28,7 +28,7 @@ pub use lanes::{Lanes, WIDTHS, solve_lanes};
 pub use solve::{Custom, ErasedPlant, PlantRef};
 
 use crate::control::closed_loop::Controller;
-use crate::control::sampled::Sampling;
+use crate::control::sampled::{Handover, Sampling};
 use crate::drive::Drive;
 use crate::input::Force;
 use crate::model::multibody;
@@ -63,6 +63,9 @@ pub struct Setup {
     /// The digital controller's sample rate, delay and sensors; none: the controller
     /// (planar or spatial) acts continuously.
     pub sampling: Option<Sampling>,
+    /// Where a solve with a digital controller starts it from and leaves it: set by the
+    /// live ride, whose frames go on from each other; none: each solve starts afresh.
+    pub handover: Option<Handover>,
     /// The built tree when `model` is `Multibody` (then `planar` is its lumped equivalent).
     pub multibody: Option<Arc<multibody::Model>>,
     /// A plant from outside the built-in models (`model` then only names the scenario's

@@ -59,6 +59,7 @@ impl ValidScenario {
             push: self.input.push,
             control: None,
             sampling: self.sampling(),
+            handover: None,
             multibody: tree,
             plant: None,
             spatial: None,

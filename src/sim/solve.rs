@@ -7,7 +7,7 @@ use super::observe::{ControlStats, DriveWatch, RunObserver, Sampler, SpeedPeak};
 use super::ride::{Held, MOTOR_CHANNELS, MOTOR_STATES, Wheeled};
 use super::ride_watch::RideWatch;
 use super::{ClosedLoop, Driven, End, EndReason, MaxSpeed, Method, Run, Sample, Setup, Start};
-use crate::control::sampled::{Hold, Law};
+use crate::control::sampled::{Handover, Hold, Law};
 use crate::drive::Drive;
 use crate::model::linear::Linear;
 use crate::model::multibody::{self, Reduced};
@@ -222,7 +222,11 @@ impl Setup {
 
     /// The digital controller of one solve of `law`, where the setup samples it.
     pub(crate) fn hold<'a>(&self, law: Option<Law<'a>>, roles: Roles) -> Option<Hold<'a>> {
-        Some(Hold::new(law?, roles, self.sampling?))
+        let (law, sampling) = (law?, self.sampling?);
+        Some(match self.handover.as_ref().and_then(Handover::take) {
+            Some(carry) => Hold::resume(law, roles, sampling, carry),
+            None => Hold::new(law, roles, sampling),
+        })
     }
 
     /// Integrates `sys` from `y0` with the run's events and observers; `hold` is the
@@ -257,6 +261,9 @@ impl Setup {
         let (events, mut observer) = self.watch(&y0, roles, hold, sampler);
         let out = self.integrate(sys, y0, &events, &mut observer)?;
         let (t_end, y_end) = (out.t, out.y);
+        if let (Some(h), Some(cell)) = (hold, &self.handover) {
+            cell.put(h.carry(t_end));
+        }
         let run = self.finish_run(out, &events, observer, roles, channels, hold);
         if let Some((_, out_samples)) = samples
             && out_samples.last().is_none_or(|s| s.t < t_end)

@@ -150,17 +150,50 @@ fn digital_frames_equal_one_sampled_run() {
     );
 }
 
-/// A delay or sensor noise would not carry across frames: the ride refuses them by key.
+/// A digital controller with a delay of 2.5 periods and noise on both sensors carries
+/// across frames: frames of 1/60 s equal one `simulate` run with the same keys (the same
+/// draws, in order, and the same commands in flight), and that run is far from the one
+/// without delay and noise (so the comparison tells a ride that restarted the noise or
+/// dropped the commands in flight apart).
 #[test]
-fn digital_ride_refuses_delay_and_noise() {
-    for (key, value) in [("control.delay", "0.01"), ("sensor.pitch_noise", "0.001")] {
-        let spec = ScenarioSpec::new()
-            .set("control.kind", "lqr")
-            .set("control.sample_rate", "100")
-            .set(key, value);
-        let e = Ride::new(&spec.resolve().expect("valid")).expect_err(key);
-        assert!(e.to_string().starts_with(key), "{e}");
+fn digital_ride_carries_delay_and_noise_across_frames() {
+    let keys = [
+        ("control.sample_rate", "100"),
+        ("control.delay", "0.025"),
+        ("sensor.pitch_noise", "0.01"),
+        ("sensor.rate_noise", "0.05"),
+        ("sensor.seed", "7"),
+    ];
+    let v = 2.0;
+    let mut sets = vec![("control.kind", "lqr")];
+    sets.extend(keys);
+    let mut r = ride(&sets);
+    r.command(v);
+    let mut frame = None;
+    for _ in 0..(3.0 / FRAME).round() as usize {
+        frame = Some(r.step(FRAME).expect("steps"));
     }
+    let frame = frame.expect("stepped");
+    assert_eq!(frame.ended, None);
+    let noisy = simulated(v, frame.t, &keys);
+    let clean = simulated(v, frame.t, &keys[..1]);
+    assert!(
+        gap(&frame.state[..4], &noisy) < 1e-5,
+        "{:?} vs {noisy:?}",
+        frame.state
+    );
+    assert!(
+        gap(&clean, &noisy) > 1e-3,
+        "noise and delay move the run: {clean:?} vs {noisy:?}"
+    );
+    // A reset starts the controller afresh: the same frames again.
+    r.reset();
+    r.command(v);
+    let mut again = None;
+    for _ in 0..(3.0 / FRAME).round() as usize {
+        again = Some(r.step(FRAME).expect("steps"));
+    }
+    assert_eq!(again.expect("stepped").state, frame.state);
 }
 
 /// A spatial ride of `scenarios/turn-circle.toml` (its own rider commands are the ride's

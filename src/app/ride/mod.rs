@@ -13,8 +13,10 @@
 //! row trace the same trajectory as one run of the same command history, to the solver's
 //! tolerance. A digital controller (`control.sample_rate`) samples and holds as in
 //! `dicycle simulate`: frames are stepped in whole sample periods (the time left over is
-//! owed to the next frame), so each run starts at a sample instant and the hold's first
-//! sample is the one `simulate` takes there. The spatial model's commands ramp and carry
+//! owed to the next frame), so each run starts at a sample instant, and the controller
+//! goes on from where the last frame left it (its held command, the commands still in
+//! flight under `control.delay`, the sensors' noise generator): the samples and draws are
+//! the ones `simulate` takes in one run. The spatial model's commands ramp and carry
 //! on in the same way (`ride/spatial.rs`): see [`MAX_YAW_RATE`] and [`Ride::steer`].
 
 mod spatial;
@@ -22,6 +24,7 @@ mod spatial;
 use super::Error;
 use crate::control::SPEED_LIMIT;
 use crate::control::closed_loop::Reference;
+use crate::control::sampled::{Carry, Handover};
 use crate::drive::Drive;
 use crate::input::Force;
 use crate::model::{Channel, ModelKind, Push, Values, plant};
@@ -56,6 +59,9 @@ pub struct Ride {
     rate: Option<f64>,
     /// Simulated time asked for but not stepped yet: less than one sample period \[s\].
     owed: f64,
+    /// The digital controller where the last frame left it (its held command, commands
+    /// in flight and sensor draws), for the next frame to go on from.
+    controller: Option<Carry>,
 }
 
 /// The commands of a planar or a spatial ride.
@@ -108,22 +114,6 @@ impl Ride {
         } else {
             plan_planar(scenario)?
         };
-        if let Some(s) = base.sampling {
-            // Frames start at sample instants with nothing in flight and the noise drawn
-            // afresh: a delayed command or noise would not carry across them.
-            let sensor = s.sensor;
-            for (key, on) in [
-                ("control.delay", s.delay != 0.0),
-                ("sensor.pitch_noise", sensor.pitch_noise != 0.0),
-                ("sensor.rate_noise", sensor.rate_noise != 0.0),
-            ] {
-                if on {
-                    return Err(Error::input(format!(
-                        "{key}: the ride's digital controller has no delay or sensor noise yet; set {key} = 0"
-                    )));
-                }
-            }
-        }
         Ok(Ride {
             start: base.y0,
             y: base.y0,
@@ -136,6 +126,7 @@ impl Ride {
             ended: None,
             rate: base.sampling.map(|s| s.rate),
             owed: 0.0,
+            controller: None,
             base,
         })
     }
@@ -149,6 +140,7 @@ impl Ride {
         self.last = None;
         self.ended = None;
         self.owed = 0.0;
+        self.controller = None;
         match &mut self.commands {
             Commands::Planar(reference) => {
                 let c = self.base.control.expect("a planar ride has a controller");
@@ -279,7 +271,13 @@ impl Ride {
         corners.sort_by(f64::total_cmp);
         corners.dedup();
         s.corners = corners;
+        let handover = Handover::default();
+        if let Some(c) = self.controller.take() {
+            handover.put(c);
+        }
+        s.handover = Some(handover.clone());
         let (run, samples) = s.run_sampled(dt).map_err(Error::from)?;
+        self.controller = handover.take();
         let span = run.end.t;
         self.y = run.end.state;
         self.t += span;
