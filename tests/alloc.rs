@@ -176,8 +176,22 @@ fn a_solve_does_not_allocate() {
         let y = dicycle::ode::State::<4>::new(0.001 * k as f64, 1.0, 0.2, -0.1);
         acc += reduced.accel(&y, 100.0).0;
     }
-    std::hint::black_box(acc);
     assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "multibody rhs");
+    assert!(reduced.is_closed(), "the seed's tree has a closed form");
+    // The tree path makes its workspace on first use, then allocates nothing.
+    let tree_path = dicycle::model::multibody::Reduced::tree(tree);
+    acc += tree_path.accel(&dicycle::ode::State::<4>::zeros(), 1.0).0;
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for k in 0..1000 {
+        let y = dicycle::ode::State::<4>::new(0.001 * k as f64, 1.0, 0.2, -0.1);
+        acc += tree_path.accel(&y, 100.0).0;
+    }
+    std::hint::black_box(acc);
+    assert_eq!(
+        ALLOCS.load(Ordering::SeqCst) - before,
+        0,
+        "multibody tree rhs"
+    );
     let count = |setup: &dicycle::sim::Setup| {
         let before = ALLOCS.load(Ordering::SeqCst);
         let run = setup.run().unwrap();

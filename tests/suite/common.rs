@@ -3,6 +3,9 @@
 
 use dicycle::input::Force;
 use dicycle::model::ModelKind;
+use dicycle::model::multibody::file::{Cuboid, Shape};
+use dicycle::model::multibody::spatial::{Inertia, Motion, Placement, V3, rotation};
+use dicycle::model::multibody::{BodyForce, Coupling, Link, Model};
 use dicycle::scenario::Scenario;
 use dicycle::sim::{Method, StopRule};
 use dicycle::vehicle::Vehicle;
@@ -136,4 +139,97 @@ pub fn without_vendored(html: &str) -> String {
         rest = rest[i..].find("</script>").map_or("", |j| &rest[i + j..]);
     }
     out + rest
+}
+
+/// splitmix64: deterministic, dependency-free.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+    pub fn v3(&mut self) -> V3 {
+        V3::new(self.next(), self.next(), self.next())
+    }
+
+    /// A randomly turned cuboid of `mass_lo + mass_span·|u|` kg, each side at least
+    /// `min_side`, its centre of mass within `com_scale` of the origin on each axis.
+    pub fn cuboid_inertia(
+        &mut self,
+        min_side: f64,
+        (mass_lo, mass_span): (f64, f64),
+        com_scale: f64,
+    ) -> Inertia {
+        let dims = self.v3().abs() + V3::new(min_side, min_side, min_side);
+        let mass = mass_lo + mass_span * self.next().abs();
+        let (_, ic) = Shape::Cuboid(Cuboid {
+            lx: dims.x,
+            ly: dims.y,
+            lz: dims.z,
+        })
+        .inertia(mass)
+        .unwrap();
+        let r = rotation(&self.v3().normalize(), 3.0 * self.next());
+        Inertia::from_com(mass, self.v3() * com_scale, r * ic * r.transpose())
+    }
+}
+
+/// A multibody link for hand-made trees: a revolute joint about `axis` or a prismatic
+/// one along it, coupled as `q = r[0]`, no shortcuts set (Model::prepare sets them).
+pub fn link(
+    parent: Option<usize>,
+    placement: Placement,
+    revolute: bool,
+    axis: V3,
+    inertia: Inertia,
+) -> Link {
+    let (v, w) = if revolute {
+        (V3::zeros(), axis)
+    } else {
+        (axis, V3::zeros())
+    };
+    Link {
+        joint: String::new(),
+        body: String::new(),
+        parent,
+        placement,
+        revolute,
+        axis,
+        subspace: Motion { v, w },
+        inertia,
+        coupling: Coupling {
+            reduced: 0,
+            ratio: 1.0,
+        },
+        spin_free: false,
+        translates: false,
+        plain: false,
+        fixed_up: None,
+        composite0: inertia,
+    }
+}
+
+/// A prepared multibody model of hand-made links and forces (no bodies to draw).
+pub fn tree_model(name: &str, links: Vec<Link>, forces: Vec<BodyForce>) -> Model {
+    let mut m = Model {
+        name: name.into(),
+        gravity: 9.81,
+        links,
+        bodies: vec![],
+        forces,
+        translation: 0,
+        lean: 0,
+        handlebar: (0, V3::z()),
+        beta: 0.0,
+        handlebar_planar: None,
+        beta_symmetric: false,
+        reduce_m: Default::default(),
+        reduce_tau: Default::default(),
+        closed: None,
+    };
+    m.prepare();
+    m
 }

@@ -29,6 +29,7 @@ mod lqr;
 mod margins;
 mod max_speed;
 mod multibody;
+mod multibody_closed;
 mod multibody_dynamics;
 mod multibody_spatial;
 mod numeric_linearize;

@@ -179,28 +179,38 @@ fn runs_equal_the_independent_reduction() {
             "theta" => StopRule::Theta,
             _ => StopRule::Handlebar,
         };
-        let r = run(&s);
-        let exp = &case["expected"];
-        assert_eq!(
-            r.end.reason.name(),
-            exp["reason"].as_str().unwrap(),
-            "{name}"
-        );
-        for (what, got) in outputs(&r) {
-            let key = if what == "max_speed.v" {
-                "max_speed_v"
-            } else {
-                what
-            };
-            let want = exp[key].as_f64().unwrap();
-            let e = rel_err(got, want);
-            if e > worst.0 {
-                worst = (e, format!("{name} {what}: {got} vs {want}"));
-            }
+        // The closed form (what a run uses) and the tree algorithms, both against it.
+        let setup = s.setup().unwrap();
+        let mut tree = setup.clone();
+        let mut bare = (**setup.multibody.as_ref().unwrap()).clone();
+        assert!(bare.closed.take().is_some(), "{name}: a closed form");
+        tree.multibody = Some(std::sync::Arc::new(bare));
+        for r in [setup.run().unwrap(), tree.run().unwrap()] {
+            check_case(name, &r, &case["expected"], &mut worst);
         }
     }
     eprintln!("independent reduction: worst {:e} at {}", worst.0, worst.1);
     assert!(worst.0 <= 1e-9, "worst {:e} at {}", worst.0, worst.1);
+}
+
+fn check_case(name: &str, r: &Run, exp: &serde_json::Value, worst: &mut (f64, String)) {
+    assert_eq!(
+        r.end.reason.name(),
+        exp["reason"].as_str().unwrap(),
+        "{name}"
+    );
+    for (what, got) in outputs(r) {
+        let key = if what == "max_speed.v" {
+            "max_speed_v"
+        } else {
+            what
+        };
+        let want = exp[key].as_f64().unwrap();
+        let e = rel_err(got, want);
+        if e > worst.0 {
+            *worst = (e, format!("{name} {what}: {got} vs {want}"));
+        }
+    }
 }
 
 #[test]
@@ -224,6 +234,8 @@ fn unforced_energy_is_conserved() {
         let (_, samples) = setup.run_sampled(0.01).unwrap();
         let tree = setup.multibody.as_deref().unwrap();
         let reduced = Reduced::new(tree);
+        // The run integrated the closed form; the energy is the bodies' own.
+        assert!(reduced.is_closed(), "{file}");
         let e0 = reduced.energy(&samples[0].y.state::<4>().unwrap());
         let drift = samples
             .iter()
@@ -515,7 +527,7 @@ fn spin_free_wheels_are_exact() {
         l.fixed_up = None;
         l.composite0 = l.inertia;
     });
-    let (a, b) = (Reduced::new(&tree), Reduced::new(&full));
+    let (a, b) = (Reduced::tree(&tree), Reduced::tree(&full));
     for y in [
         State::<4>::new(0.37, 1.2, 0.3, -0.8),
         State::<4>::new(-2.0, -0.4, -1.1, 2.5),

@@ -3,25 +3,10 @@
 //! energy from body velocities, gravity = ∂V/∂q, q̇ᵀ h_v = ½ q̇ᵀ Ṁ q̇, and body forces by
 //! virtual work.
 
+use crate::common::{Rng, link, tree_model};
 use dicycle::model::multibody::algorithms::{self, Data, crba, forward_kinematics, rnea};
-use dicycle::model::multibody::file::{Cuboid, Shape};
-use dicycle::model::multibody::spatial::{Inertia, M3, Motion, Placement, V3, rotation};
-use dicycle::model::multibody::{BodyForce, Coupling, Link, Model};
-
-/// splitmix64: deterministic, dependency-free.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-    fn v3(&mut self) -> V3 {
-        V3::new(self.next(), self.next(), self.next())
-    }
-}
+use dicycle::model::multibody::spatial::{Inertia, M3, Placement, V3, rotation};
+use dicycle::model::multibody::{BodyForce, Model};
 
 fn random_tree(rng: &mut Rng, n: usize) -> Model {
     let mut links = vec![];
@@ -37,46 +22,10 @@ fn random_tree(rng: &mut Rng, n: usize) -> Model {
             rot: rotation(&rng.v3().normalize(), 2.0 * rng.next()),
             pos: rng.v3() * 0.5,
         };
-        let dims = rng.v3().abs() + V3::new(0.1, 0.1, 0.1);
-        let mass = 1.0 + 4.0 * rng.next().abs();
-        let (_, ic) = Shape::Cuboid(Cuboid {
-            lx: dims.x,
-            ly: dims.y,
-            lz: dims.z,
-        })
-        .inertia(mass)
-        .unwrap();
-        let r = rotation(&rng.v3().normalize(), 3.0 * rng.next());
-        let inertia = Inertia::from_com(mass, rng.v3() * 0.3, r * ic * r.transpose());
-        links.push(Link {
-            joint: format!("j{i}"),
-            body: format!("b{i}"),
-            parent,
-            placement,
-            revolute,
-            axis,
-            subspace: if revolute {
-                Motion {
-                    v: V3::zeros(),
-                    w: axis,
-                }
-            } else {
-                Motion {
-                    v: axis,
-                    w: V3::zeros(),
-                }
-            },
-            inertia,
-            coupling: Coupling {
-                reduced: 0,
-                ratio: 1.0,
-            },
-            spin_free: false,
-            translates: false,
-            plain: false,
-            fixed_up: None,
-            composite0: inertia,
-        });
+        let inertia = rng.cuboid_inertia(0.1, (1.0, 4.0), 0.3);
+        let mut l = link(parent, placement, revolute, axis, inertia);
+        (l.joint, l.body) = (format!("j{i}"), format!("b{i}"));
+        links.push(l);
     }
     let forces = vec![
         BodyForce {
@@ -94,23 +43,7 @@ fn random_tree(rng: &mut Rng, n: usize) -> Model {
             world: false,
         },
     ];
-    let mut m = Model {
-        name: "random".into(),
-        gravity: 9.81,
-        links,
-        bodies: vec![],
-        forces,
-        translation: 0,
-        lean: 0,
-        handlebar: (0, V3::z()),
-        beta: 0.0,
-        handlebar_planar: None,
-        beta_symmetric: false,
-        reduce_m: Default::default(),
-        reduce_tau: Default::default(),
-    };
-    m.prepare();
-    m
+    tree_model("random", links, forces)
 }
 
 fn tau(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], f: f64) -> Vec<f64> {
@@ -134,6 +67,8 @@ fn crba_and_rnea_agree_with_each_other_and_with_energy() {
     for trial in 0..20 {
         let n = 2 + trial % 6;
         let model = random_tree(&mut rng, n);
+        // Axes in every direction: no closed form (tests/suite/multibody_closed.rs).
+        assert!(model.closed.is_none(), "trial {trial}");
         let mut d = Data::new(&model);
         let q: Vec<f64> = (0..n).map(|_| 2.0 * rng.next()).collect();
         let qd: Vec<f64> = (0..n).map(|_| 1.5 * rng.next()).collect();

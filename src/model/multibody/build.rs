@@ -190,6 +190,7 @@ impl Model {
             beta_symmetric,
             reduce_m: Default::default(),
             reduce_tau: Default::default(),
+            closed: None,
         };
         model.prepare();
         Ok(model)

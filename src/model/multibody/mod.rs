@@ -15,12 +15,15 @@
 //! - [`spatial`]: placements, twists, wrenches, inertias;
 //! - [`file`](mod@file): the component file schema and `parts.<body>.<field>` overrides;
 //! - [`build`]: validation, fixed-joint merging, the rolling coupling;
+//! - [`closed`]: the planar tree's reduced dynamics as trigonometric sums, once per
+//!   variant;
 //! - [`algorithms`]: forward kinematics, RNEA, CRBA, energy, poses;
 //! - [`reduced`]: the planar right-hand side in (x, θ), the lumped equivalent, the
 //!   handlebar angle.
 
 pub mod algorithms;
 pub mod build;
+pub mod closed;
 pub mod file;
 pub mod reduced;
 pub mod spatial;
@@ -136,6 +139,9 @@ pub struct Model {
     /// M₀₀, M₀₁, M₁₁; `nq` for τ₀, τ₁): no indexed accumulation on the hot path.
     pub reduce_m: [Vec<f64>; 3],
     pub reduce_tau: [Vec<f64>; 2],
+    /// The reduced dynamics in closed form where the tree is planar about y (what
+    /// [`Reduced`] evaluates then); None: the tree algorithms. Set by [`Model::prepare`].
+    pub closed: Option<closed::ClosedForm>,
 }
 
 impl Model {
@@ -187,6 +193,7 @@ impl Model {
                 self.links[p].composite0 = self.links[p].composite0.add(&up);
             }
         }
+        self.closed = closed::ClosedForm::derive(self);
     }
 
     fn planar_handlebar(&self) -> Option<(f64, [f64; 2])> {

@@ -6,12 +6,13 @@
 
 use super::Model;
 use super::algorithms::{self, Data, crba, rnea};
+use super::closed::ClosedForm;
 use super::spatial::rotation;
 use crate::model::plant::{Channel, Effort, PLANAR_CHANNELS, PLANAR_ROLES, Plant, Roles};
 use crate::ode::State;
-use std::cell::RefCell;
+use std::cell::{RefCell, RefMut};
 
-/// The workspace the right-hand side writes: kept beside the model, made once.
+/// The workspace the tree algorithms write: made on first use, kept beside the model.
 #[derive(Debug, Clone)]
 struct Work {
     data: Data,
@@ -20,31 +21,65 @@ struct Work {
     qdd: Vec<f64>,
 }
 
-/// `(x, ẋ, θ, θ̇, F, τ) -> (ẍ, θ̈)` for a built model.
+/// `(x, ẋ, θ, θ̇, F, τ) -> (ẍ, θ̈)` for a built model: from its closed form where it has
+/// one ([`super::closed`]), else by RNEA and CRBA over the tree.
 #[derive(Debug)]
 pub struct Reduced<'m> {
     pub model: &'m Model,
-    work: RefCell<Work>,
+    closed: Option<&'m ClosedForm>,
+    work: RefCell<Option<Work>>,
 }
 
 impl<'m> Reduced<'m> {
     pub fn new(model: &'m Model) -> Self {
-        let n = model.nq();
         Reduced {
             model,
-            work: RefCell::new(Work {
-                data: Data::new(model),
-                q: vec![0.0; n],
-                qd: vec![0.0; n],
-                qdd: vec![0.0; n],
-            }),
+            closed: model.closed.as_ref(),
+            work: RefCell::new(None),
         }
+    }
+
+    /// The same plant evaluated by the tree algorithms alone, closed form or not (what
+    /// the closed form is checked against).
+    pub fn tree(model: &'m Model) -> Self {
+        Reduced {
+            closed: None,
+            ..Reduced::new(model)
+        }
+    }
+
+    /// Whether the right-hand side is the closed form.
+    pub fn is_closed(&self) -> bool {
+        self.closed.is_some()
+    }
+
+    fn work(&self) -> RefMut<'_, Work> {
+        RefMut::map(self.work.borrow_mut(), |w| {
+            w.get_or_insert_with(|| {
+                let n = self.model.nq();
+                Work {
+                    data: Data::new(self.model),
+                    q: vec![0.0; n],
+                    qd: vec![0.0; n],
+                    qdd: vec![0.0; n],
+                }
+            })
+        })
     }
 
     /// The reduced mass matrix and bias at `y` under thrust `force`:
     /// `([A', B'], [B', C'], Sᵀ(h − Q))`.
+    #[inline]
     pub fn reduced_terms(&self, y: &State<4>, force: f64) -> ([[f64; 2]; 2], [f64; 2]) {
-        let mut w = self.work.borrow_mut();
+        match self.closed {
+            Some(c) => c.terms(self.model.gravity, &[y[0], y[1], y[2], y[3]], force),
+            None => self.tree_terms(y, force),
+        }
+    }
+
+    /// [`Reduced::reduced_terms`] by RNEA and CRBA over the tree.
+    pub fn tree_terms(&self, y: &State<4>, force: f64) -> ([[f64; 2]; 2], [f64; 2]) {
+        let mut w = self.work();
         let Work { data, q, qd, qdd } = &mut *w;
         expand(self.model, y, q, qd);
         // qdd stays zero from `new`: RNEA at zero acceleration gives the bias.
@@ -58,9 +93,9 @@ impl<'m> Reduced<'m> {
         (m, h)
     }
 
-    /// Kinetic plus potential energy \[J\].
+    /// Kinetic plus potential energy \[J\], from body velocities (not from M).
     pub fn energy(&self, y: &State<4>) -> f64 {
-        let mut w = self.work.borrow_mut();
+        let mut w = self.work();
         let Work { data, q, qd, .. } = &mut *w;
         expand(self.model, y, q, qd);
         algorithms::energy(self.model, data, q, qd)
@@ -68,7 +103,7 @@ impl<'m> Reduced<'m> {
 
     /// Every body's world pose at `y`, in the order of the file.
     pub fn poses(&self, y: &State<4>, out: &mut Vec<super::Pose>) {
-        let mut w = self.work.borrow_mut();
+        let mut w = self.work();
         let Work { data, q, qd, .. } = &mut *w;
         expand(self.model, y, q, qd);
         algorithms::poses(self.model, data, q, out);
@@ -153,9 +188,9 @@ impl Model {
 
     /// The cart–pendulum the tree reduces to in the plane (docs/model.md).
     pub fn lumped(&self) -> Lumped {
-        let reduced = Reduced::new(self);
-        let (m, _) = reduced.reduced_terms(&State::<4>::zeros(), 0.0);
-        let mut w = reduced.work.borrow_mut();
+        let reduced = Reduced::tree(self);
+        let (m, _) = reduced.tree_terms(&State::<4>::zeros(), 0.0);
+        let mut w = reduced.work();
         let Work { data, q, .. } = &mut *w;
         algorithms::forward_kinematics(self, data, q);
         let pend = data.ic[self.lean];
