@@ -132,7 +132,11 @@ pub fn start(
 }
 
 fn request_json(req: &StudyReq) -> Value {
-    json!({"study": {"bundled": req.study.bundled, "toml": req.study.toml}, "set": req.set})
+    let components = req
+        .components
+        .as_ref()
+        .map(|c| json!({"bundled": c.bundled, "toml": c.toml}));
+    json!({"study": {"bundled": req.study.bundled, "toml": req.study.toml}, "set": req.set, "components": components})
 }
 
 fn run(job: &Job, study: &crate::study::Study, resume: bool) {

@@ -54,6 +54,9 @@ pub struct StudyReq {
     #[serde(default)]
     #[schema(value_type = Object)]
     pub set: Map<String, Value>,
+    /// The component file of the study's base scenario (bundled or uploaded content),
+    /// in place of one its `components` key names.
+    pub components: Option<ComponentsReq>,
 }
 
 /// The keys that name files: never taken from a client.
@@ -154,6 +157,22 @@ fn refuse_file_keys(table: &toml::Table, at: &str) -> Result<(), ApiError> {
     Ok(())
 }
 
+/// The component file a request gives (`given`), else the bundled one its TOML names:
+/// (its name, its text).
+fn component_file(
+    given: Option<&ComponentsReq>,
+    named: Option<String>,
+) -> Result<Option<(String, String)>, ApiError> {
+    Ok(match (given, named) {
+        (Some(c), _) => Some(components_text(c)?),
+        (None, Some(name)) => {
+            let text = bundled_text("components", &name, bundled::MODELS)?.to_string();
+            Some((name, text))
+        }
+        (None, None) => None,
+    })
+}
+
 fn components_text(req: &ComponentsReq) -> Result<(String, String), ApiError> {
     match (&req.bundled, &req.toml) {
         (Some(name), None) => {
@@ -194,15 +213,7 @@ pub fn scenario_only(req: &ScenarioReq) -> Result<ValidScenario, ApiError> {
     let sets = sets(&req.set)?;
     let text = toml::to_string(&table).map_err(|e| ApiError::failure("toml", e.to_string()))?;
     let mut valid = ScenarioSpec::new().text(text).resolve_with(&sets)?;
-    let comp = match (&req.components, named) {
-        (Some(c), _) => Some(components_text(c)?),
-        (None, Some(name)) => Some((
-            name.clone(),
-            bundled_text("components", &name, bundled::MODELS)?.to_string(),
-        )),
-        (None, None) => None,
-    };
-    if let Some((name, text)) = comp {
+    if let Some((name, text)) = component_file(req.components.as_ref(), named)? {
         let s: Scenario = valid.into_scenario();
         valid = s.with_components_text(&name, &text)?.validated()?;
     }
@@ -266,9 +277,8 @@ pub fn study(req: &StudyReq, limits: &Limits) -> Result<Study, ApiError> {
         .collect();
     let text = toml::to_string(&table).map_err(|e| ApiError::failure("study", e.to_string()))?;
     let mut study = app::study_from_text(&text, &name, &sets)?;
-    if let Some(n) = named {
-        let model = bundled_text("components", &n, bundled::MODELS)?;
-        study.base = study.base.clone().with_components_text(&n, model)?;
+    if let Some((name, text)) = component_file(req.components.as_ref(), named)? {
+        study.base = study.base.clone().with_components_text(&name, &text)?;
     }
     within(&study.base, limits)?;
     let variants = study.count();

@@ -5,16 +5,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn cli(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("dicycle");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    cli_in(Path::new(env!("CARGO_MANIFEST_DIR")), args);
 }
 
 fn lines(path: &Path) -> usize {

@@ -15,6 +15,20 @@ pub struct Server {
     pub data: PathBuf,
 }
 
+/// `dicycle ARGS` run in `dir`; it must succeed.
+pub fn cli_in(dir: &Path, args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dicycle"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("dicycle");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 impl Drop for Server {
     fn drop(&mut self) {
         let _ = self.child.kill();

@@ -26,6 +26,11 @@ export class StudiesPage {
       const f = e.target.files[0];
       this.upload = f ? await f.text() : null;
     });
+    // An uploaded component file for the study's multibody or spatial base scenario.
+    document.getElementById("study-components").addEventListener("change", async (e) => {
+      const f = e.target.files[0];
+      this.components = f ? await f.text() : null;
+    });
   }
 
   // #studies?study=NAME (a report section's link) chooses that study.
@@ -47,7 +52,8 @@ export class StudiesPage {
     const study = this.upload ? { toml: this.upload } : { bundled: document.getElementById("study-bundled").value };
     const base = await this.base(study);
     let job;
-    try { job = await api("jobs", { study }); } catch (e) { say(e.message, true); return; }
+    const req = this.components ? { study, components: { toml: this.components } } : { study };
+    try { job = await api("jobs", req); } catch (e) { say(e.message, true); return; }
     this.job = job.id;
     this.total = job.total;
     const varied = job.varied || [];
