@@ -24,9 +24,7 @@ const HEIGHT = 0.7; // the followed point above the axle midpoint, m
 
 function el(tag, attrs, parent) {
   const e = document.createElement(tag);
-  for (const k in attrs) {
-    if (k === "text") e.textContent = attrs[k]; else e.setAttribute(k, attrs[k]);
-  }
+  for (const k in attrs) if (k === "text") e.textContent = attrs[k]; else e.setAttribute(k, attrs[k]);
   if (parent) parent.appendChild(e);
   return e;
 }
@@ -42,13 +40,11 @@ function softwareGL() {
   if (/[?&]gl=full\b/.test(window.location.search)) return software;
   try {
     const gl = document.createElement("canvas").getContext("webgl2");
-    if (gl) {
-      const info = gl.getExtension("WEBGL_debug_renderer_info");
-      const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
-      software = /swiftshader|llvmpipe|softpipe|software/i.test(name);
-      const lose = gl.getExtension("WEBGL_lose_context");
-      if (lose) lose.loseContext();
-    }
+    if (!gl) return software;
+    const info = gl.getExtension("WEBGL_debug_renderer_info");
+    software = /swiftshader|llvmpipe|softpipe|software/i.test(String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER)));
+    const lose = gl.getExtension("WEBGL_lose_context");
+    if (lose) lose.loseContext();
   } catch (e) {
     software = false;
   }
@@ -63,12 +59,12 @@ function alongAxis(axis) {
   return new THREE.Quaternion().setFromUnitVectors(new THREE.Vector3(0, 1, 0), a);
 }
 
-// One body's meshes in its own frame. A wheel-sized cylinder carries a darker spoke on
-// each face, so that it shows its spin.
-function bodyObject(body) {
+// One body's meshes in its own frame, with materials from `material(…)`. A
+// wheel-sized cylinder carries a darker spoke on each face, so that it shows its spin.
+function bodyObject(body, material) {
   const s = body.shape || {};
   const color = new THREE.Color(/^#[0-9a-f]{6}$/i.test(body.color || "") ? body.color : "#888888");
-  const mat = new THREE.MeshStandardMaterial({ color, roughness: 0.65, metalness: 0.05 });
+  const mat = material(color, 0.65, 0.05);
   const group = new THREE.Group();
   group.name = body.name;
   let geo;
@@ -82,7 +78,7 @@ function bodyObject(body) {
   if (s.kind === "cylinder") {
     mesh.quaternion.copy(alongAxis(s.axis || [0, 0, 1]));
     if (s.radius >= 0.05) {
-      const dark = new THREE.MeshStandardMaterial({ color: color.clone().multiplyScalar(0.45), roughness: 0.8 });
+      const dark = material(color.clone().multiplyScalar(0.45), 0.8, 0);
       const spoke = new THREE.Mesh(new THREE.BoxGeometry(1.9 * s.radius, s.height * 1.02, 0.18 * s.radius), dark);
       mesh.add(spoke);
     }
@@ -101,29 +97,53 @@ function gridTexture(renderer) {
   g.fillStyle = "#" + GRID.toString(16);
   g.fillRect(0, 0, 128, 3);
   g.fillRect(0, 0, 3, 128);
-  const t = new THREE.CanvasTexture(c);
-  t.colorSpace = THREE.SRGBColorSpace;
-  t.wrapS = t.wrapT = THREE.RepeatWrapping;
+  const t = Object.assign(new THREE.CanvasTexture(c), { colorSpace: THREE.SRGBColorSpace, wrapS: THREE.RepeatWrapping, wrapT: THREE.RepeatWrapping });
   t.repeat.set(4000, 4000);
-  t.anisotropy = renderer.capabilities.getMaxAnisotropy();
+  // Anisotropic sampling is what a software ground costs most (SwiftShader: 16× took the
+  // lab's redraw from about 0.35 s to 0.7 s on a loaded 2-core machine).
+  t.anisotropy = software ? 1 : renderer.capabilities.getMaxAnisotropy();
   return t;
 }
 
-// A flat strip `width` wide along the points [x, y] at height z, unlit: the track and the
-// start line (WebGL draws lines one pixel wide). Six vertices per segment.
-function ribbon(pts, width, color, z) {
-  const v = new Float32Array(18 * Math.max(pts.length - 1, 0));
-  for (let i = 0; i + 1 < pts.length; i++) {
-    const [ax, ay] = pts[i], [bx, by] = pts[i + 1];
-    const len = Math.hypot(bx - ax, by - ay) || 1;
-    const nx = -(by - ay) / len * width / 2, ny = (bx - ax) / len * width / 2;
-    v.set([ax - nx, ay - ny, z, bx - nx, by - ny, z, bx + nx, by + ny, z,
-      ax - nx, ay - ny, z, bx + nx, by + ny, z, ax + nx, ay + ny, z], 18 * i);
+// A flat strip `width` wide along points [x, y] at height z, unlit: the track and the
+// start line (WebGL draws lines one pixel wide). Six vertices per segment, in a buffer that
+// doubles when full, so that a live ride's track grows by a segment a frame (one small
+// buffer upload) and a player's is drawn up to the frame shown by its draw range.
+class Ribbon {
+  constructor(width, material, z, cap) {
+    Object.assign(this, { width, z, points: 0, segs: 0, cap: 0, x: 0, y: 0, mesh: new THREE.Mesh(undefined, material) });
+    this.grow(Math.max(cap, 1));
   }
-  const g = new THREE.BufferGeometry();
-  g.setAttribute("position", new THREE.BufferAttribute(v, 3));
-  return new THREE.Mesh(g, new THREE.MeshBasicMaterial({ color, side: THREE.DoubleSide,
-    polygonOffset: true, polygonOffsetFactor: -2, polygonOffsetUnits: -2 }));
+
+  grow(cap) {
+    const v = new Float32Array(18 * cap);
+    if (this.v) { v.set(this.v.subarray(0, 18 * this.segs)); this.mesh.geometry.dispose(); }
+    Object.assign(this, { v, cap });
+    this.attr = new THREE.BufferAttribute(v, 3).setUsage(THREE.DynamicDrawUsage);
+    this.mesh.geometry = new THREE.BufferGeometry().setAttribute("position", this.attr);
+    this.mesh.geometry.setDrawRange(0, 6 * this.segs);
+  }
+
+  // The next point; one closer than `min` m to the last is left out. Returns whether it was added.
+  add(bx, by, min) {
+    const ax = this.x, ay = this.y, len = Math.hypot(bx - ax, by - ay);
+    if (this.points > 0 && len < (min || 0)) return false;
+    this.x = bx; this.y = by;
+    if (this.points++ === 0) return true;
+    if (this.segs === this.cap) this.grow(2 * this.cap);
+    const w = this.width / 2, nx = -(by - ay) / (len || 1) * w, ny = (bx - ax) / (len || 1) * w, z = this.z;
+    this.v.set([ax - nx, ay - ny, z, bx - nx, by - ny, z, bx + nx, by + ny, z,
+      ax - nx, ay - ny, z, bx + nx, by + ny, z, ax + nx, ay + ny, z], 18 * this.segs);
+    this.attr.addUpdateRange(18 * this.segs, 18);
+    this.attr.needsUpdate = true;
+    this.show(++this.segs);
+    return true;
+  }
+
+  // Draws the first k segments (all: k = this.segs).
+  show(k) { this.mesh.geometry.setDrawRange(0, 6 * Math.min(k, this.segs)); }
+
+  dispose() { this.mesh.geometry.dispose(); }
 }
 
 // The extent of a run on the ground: centre and half sizes of its box, in m.
@@ -215,6 +235,13 @@ export class Viewer {
     this.controls.maxPolarAngle = Math.PI / 2 - 0.02;
     this.controls.addEventListener("change", () => this.render());
     this.target = new THREE.Vector3();
+    // Materials by colour, kept across runs: a disposed material's shader program is
+    // recompiled by the next one that needs it, a second on a software GL.
+    const mats = new Map(), kept = (key, make) => mats.get(key) || mats.set(key, make()).get(key);
+    this.material = (color, roughness, metalness) => kept([color.getHexString(), roughness, metalness].join(),
+      () => new THREE.MeshStandardMaterial({ color, roughness, metalness }));
+    this.flat = (color) => kept(color, () => new THREE.MeshBasicMaterial({ color, side: THREE.DoubleSide,
+      polygonOffset: true, polygonOffsetFactor: -2, polygonOffsetUnits: -2 }));
   }
 
   // A new run: new bodies when they differ, the track, the time line and the camera menu.
@@ -223,9 +250,14 @@ export class Viewer {
     this.n = run.t.length;
     this.spatial = !!(run.px && run.py && run.yaw);
     this.titleEl.textContent = run.title || "";
-    if (this.bodies) for (const b of this.bodies) this.scene.remove(b);
-    this.bodies = run.bodies.map(bodyObject);
-    for (const b of this.bodies) this.scene.add(b);
+    // The lab's re-runs mostly keep their bodies: their meshes stay, and so do their buffers.
+    const shapes = JSON.stringify(run.bodies);
+    if (shapes !== this.shapes) {
+      if (this.bodies) for (const b of this.bodies) { this.scene.remove(b); b.traverse((o) => o.geometry && o.geometry.dispose()); }
+      this.bodies = run.bodies.map((b) => bodyObject(b, this.material));
+      for (const b of this.bodies) this.scene.add(b);
+      this.shapes = shapes;
+    }
     this.trackLines(run);
     const views = this.spatial ? ["follow", "trail", "orbit", "side"] : ["follow", "orbit", "side"];
     const names = { follow: "follow", trail: "trail heading", orbit: "orbit (whole run)", side: "side" };
@@ -246,21 +278,36 @@ export class Viewer {
     this.show(Math.min(this.k, this.n - 1));
   }
 
+  // The start line and, for a spatial run, the track: every sample of a player's run (one
+  // segment a sample, drawn up to the frame shown), a live ride's points so far (grown by live()).
   trackLines(run) {
-    for (const o of [this.track, this.start]) if (o) { this.scene.remove(o); o.geometry.dispose(); }
+    for (const o of [this.track, this.start]) if (o) { this.scene.remove(o.mesh); o.dispose(); }
     const x0 = this.spatial ? run.px[0] : run.x[0], y0 = this.spatial ? run.py[0] : 0;
     const a = this.spatial ? run.yaw[0] : 0;
     const n = [-Math.sin(a) * 1.5, Math.cos(a) * 1.5];
-    this.start = ribbon([[x0 - n[0], y0 - n[1]], [x0 + n[0], y0 + n[1]]], 0.03, START, 0.004);
-    this.scene.add(this.start);
+    this.start = new Ribbon(0.03, this.flat(START), 0.004, 1);
+    this.start.add(x0 - n[0], y0 - n[1]);
+    this.start.add(x0 + n[0], y0 + n[1]);
+    this.scene.add(this.start.mesh);
     this.track = null;
     if (!this.spatial) return;
-    const pts = [];
-    for (let i = 0; i < this.n; i++) pts.push([run.px[i], run.py[i]]);
     // 6 cm wide by the vehicle; seen from afar (orbit) as wide as a few pixels.
     const e = extent(run), far = this.view === "orbit" ? 0.004 * (Math.max(e.hx, e.hy) + 2) : 0;
-    this.track = ribbon(pts, Math.max(0.06, far), TRACK, 0.006);
-    this.scene.add(this.track);
+    const m = run.px.length;
+    this.track = new Ribbon(Math.max(0.06, far), this.flat(TRACK), 0.006, this.opts.live ? Math.max(1024, 2 * m) : m - 1);
+    for (let i = 0; i < m; i++) this.track.add(run.px[i], run.py[i]);
+    this.scene.add(this.track.mesh);
+  }
+
+  // A live frame (the lab's Ride): a spatial one extends the track by the places [px, py]
+  // passed since the last (points 1 cm apart at least, kept in the run so that a change of
+  // camera redraws them) and the frame's own, then one render.
+  live(fr, passed) {
+    for (const [x, y] of (passed || []).concat([[fr.px, fr.py]])) {
+      if (this.track && this.track.add(x, y, 0.01)) { this.run.px.push(x); this.run.py.push(y); }
+    }
+    this.pathShown = this.track ? this.track.points : 0;
+    this.draw(fr, false);
   }
 
   fit() {
@@ -278,7 +325,11 @@ export class Viewer {
   setView(name) {
     const wasOrbit = this.view === "orbit";
     this.view = name;
-    if (wasOrbit !== (name === "orbit")) { this.trackLines(this.run); this.show(this.k, this.f); }
+    if (this.opts.live) this.ext = extent(this.run);
+    if (wasOrbit !== (name === "orbit")) {
+      this.trackLines(this.run);
+      if (this.opts.live) this.pathShown = this.track ? this.track.points : 0; else this.show(this.k, this.f);
+    }
     // Fog hides the far ground near the horizon; the orbit view of a long ride sits past it.
     this.scene.fog = name === "orbit" ? null : this.fog;
     this.placeCamera(true);
@@ -410,7 +461,7 @@ export class Viewer {
     if (this.scrub) this.scrub.value = k;
     const fr = this.frame(k, f);
     // Six vertices a segment: the track up to sample k.
-    if (this.track) this.track.geometry.setDrawRange(0, 6 * k);
+    if (this.track) this.track.show(k);
     this.pathShown = this.track ? k + 1 : 0;
     let text = this.text(fr);
     if (k === this.n - 1) text += "   end: " + this.run.end.reason + " at " + this.run.end.t.toFixed(4) + " s";
@@ -434,6 +485,18 @@ export class Viewer {
 
   render() {
     this.renderer.render(this.scene, this.camera);
+  }
+
+  // Resolves once the GPU has run what was drawn so far (WebGL 2's fence, polled a frame at a time).
+  finished() {
+    const gl = this.renderer.getContext();
+    if (!gl.fenceSync) return Promise.resolve();
+    const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    return new Promise((done) => {
+      const poll = () => { if (gl.clientWaitSync(sync, 0, 0) === gl.TIMEOUT_EXPIRED) requestAnimationFrame(poll); else { gl.deleteSync(sync); done(); } };
+      poll();
+    });
   }
 
   text(fr) {

@@ -8,9 +8,10 @@ import { StudiesPage } from "./studies.js";
 const status = document.getElementById("status");
 
 // POST or GET JSON; an error body ({error: {kind, key, message}}) becomes a thrown Error
-// carrying it.
-export async function api(path, body) {
+// carrying it. `signal` (an AbortController's) drops the request.
+export async function api(path, body, signal) {
   const init = body === undefined ? {} : { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) };
+  if (signal) init.signal = signal;
   const r = await fetch("api/" + path, init);
   const text = await r.text();
   let data = null;

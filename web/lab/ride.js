@@ -14,6 +14,7 @@ const KEYS = { lean: { w: 1, arrowup: 1, s: -1, arrowdown: -1 }, steer: { a: -1,
 export class RidePage {
   constructor() {
     this.held = new Set();
+    this.trail = [];
     this.frames = 0;
     this.hist = { t: [], speed: [], lean: [], current: [], limit: [] };
     this.stats = { frames: 0, first: null, last: null, wall0: null };
@@ -114,6 +115,8 @@ export class RidePage {
     const now = performance.now() / 1000, s = this.stats;
     if (s.first === null) { s.first = f.t; s.wall0 = now; s.server0 = f.wall; }
     s.frames++;
+    // A reset takes the ride back to its start: the view starts its track again.
+    if (this.last && f.t < this.last.t) { this.shown = null; this.trail = []; }
     s.last = f.t;
     s.wallLast = now;
     s.serverLast = f.wall;
@@ -123,6 +126,8 @@ export class RidePage {
     h.current.push(f.current != null ? f.current : f.force);
     h.limit.push(this.limit * 3.6);
     while (h.t.length && h.t[0] < f.t - WINDOW) for (const k in h) h[k].shift();
+    // Every frame's place goes on the track, painted or not.
+    if (f.pose && f.pose.x != null) this.trail.push([f.pose.x, f.pose.y]);
     this.pending = f;
   }
 
@@ -169,17 +174,20 @@ export class RidePage {
     const fr = { t: f.t, x: f.state[0], xdot: f.speed, theta: f.state[2], pose };
     const spatial = this.hello.model === "spatial";
     if (spatial) Object.assign(fr, { px: p.x, py: p.y, yaw: p.psi });
-    // A new session (hello) may bring other bodies: the view takes them. A spatial run
-    // (px, py, yaw) gets the viewer's heading cameras, and starts on the trail camera.
+    // A new session (hello) or a reset may bring other bodies: the view takes them. A
+    // spatial run (px, py, yaw) gets the viewer's heading cameras, starts on the trail
+    // camera and draws its track as it grows.
     if (!this.viewer || this.shown !== this.hello) {
       const run = { title: "ride", t: [f.t], x: [fr.x], xdot: [fr.xdot], theta: [fr.theta], end: { reason: "", t: f.t }, bodies, poses: [pose], geometry: this.hello.geometry };
       if (spatial) Object.assign(run, { px: [fr.px], py: [fr.py], yaw: [fr.yaw] });
+      this.trail = [];
       if (!this.viewer) this.viewer = new Viewer(document.getElementById("ride-view"), run, { live: true });
       else this.viewer.setRun(run);
       if (spatial && this.viewer.view !== "trail") { this.viewer.camSel.value = "trail"; this.viewer.setView("trail"); }
       this.shown = this.hello;
     }
-    this.viewer.draw(fr, false);
+    this.viewer.live(fr, this.trail);
+    this.trail = [];
   }
 
   // Frames received and painted a second, and simulated time against the wall clock

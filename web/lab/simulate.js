@@ -1,8 +1,9 @@
 // Simulate: every scenario key from /api/keys, grouped as the registry groups them, as a
 // field (any value the CLI takes, "5deg" too) and, for numbers with a useful range, a
 // slider; its unit and one-line doc beside it. Each change re-runs /api/simulate (the last
-// change wins: a change during a run starts one more run when it ends) and redraws the
-// scopes, the end state and the 3D view. The hash carries the changed keys (share link).
+// change wins: a change during a run aborts it) and redraws the scopes and the end state,
+// then the 3D view in the next task, so that the plots' paint does not wait for WebGL. The
+// hash carries the changed keys (share link).
 import { api, el, say, download } from "./app.js";
 import { Scope, align } from "./plots.js";
 import { Viewer } from "../viewer.js";
@@ -40,6 +41,11 @@ function plainDefault(k) {
   return /^[A-Za-z0-9_.+-]+$/.test(d) && d !== "none" ? d : null;
 }
 
+// Resolves after the browser's next paint (a task queued from an animation frame runs after it).
+function painted() {
+  return new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0)));
+}
+
 export class SimulatePage {
   constructor({ keys }) {
     this.keys = keys.keys;
@@ -47,8 +53,8 @@ export class SimulatePage {
     this.set = {};
     this.fields = {};
     this.busy = false;
-    this.again = false;
-    this.runs = 0;
+    this.runs = 0; // runs whose plots are drawn
+    this.viewed = 0; // the run whose 3D view is drawn (a newer run's may skip one)
     this.form();
     this.scopes = {};
     this.plots = document.getElementById("sim-plots");
@@ -153,7 +159,7 @@ export class SimulatePage {
   changed() {
     history.replaceState(null, "", this.hash());
     this.changedAt = performance.now();
-    if (this.busy) { this.again = true; return; }
+    if (this.inflight) this.inflight.abort();
     this.run().catch((e) => console.error(e));
   }
 
@@ -166,35 +172,60 @@ export class SimulatePage {
   }
 
   async run() {
+    const started = this.changedAt, ctl = new AbortController();
+    this.inflight = ctl;
     this.busy = true;
-    const started = this.changedAt;
     try {
       // The tree's bodies come from the server; the analytic models' sketch is drawn here
       // from the trajectory (the same sketch, a tenth of the bytes). A bundled file may
       // name a tree model: ask.
       const model = this.set.model || this.fields.model.def;
-      const main = api("simulate", { scenario: this.scenario(), samples: true, player: !!this.bundled || !["linear", "nonlinear"].includes(model) });
+      const main = api("simulate", { scenario: this.scenario(), samples: true, player: !!this.bundled || !["linear", "nonlinear"].includes(model) }, ctl.signal);
       const others = this.overlays().filter((m) => m !== (this.set.model || this.fields.model.def));
-      const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }).then((r) => [m, r], (e) => [m, e]));
+      const extra = others.map((m) => api("simulate", { scenario: this.scenario({ model: m }), samples: true }, ctl.signal).then((r) => [m, r], (e) => [m, e]));
       const r = await main;
       const more = await Promise.all(extra);
+      if (ctl.signal.aborted) return;
       for (const f of Object.values(this.fields)) f.box.classList.remove("bad");
       this.draw(r, more);
       this.last = r;
-      // Measured once the browser has painted the redrawn plots and view.
-      await new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0)));
-      this.runs++;
+      // Measured once the browser has painted the redrawn plots; the view follows.
+      await painted();
+      const n = ++this.runs;
       this.latency = performance.now() - started;
       say(`${r.title}: ${this.latency.toFixed(0)} ms from the change to the redrawn plots`);
+      this.viewNext = { r, n, started };
+      setTimeout(() => this.drawView(), 0);
     } catch (e) {
+      if (ctl.signal.aborted) return;
       const key = e.body && e.body.key;
       if (key && this.fields[key]) this.fields[key].box.classList.add("bad");
       say(e.message, true);
       this.errors = (this.errors || 0) + 1;
     } finally {
-      this.busy = false;
-      if (this.again) { this.again = false; this.changedAt = performance.now(); this.run().catch((e) => console.error(e)); }
+      if (this.inflight === ctl) { this.inflight = null; this.busy = false; }
     }
+  }
+
+  // The newest run's 3D view (an older one still waiting is skipped), then, once WebGL has
+  // finished it (a fence: on a software GL a frame takes longer than a plot's, and frames
+  // queued behind each other would hold up the next change's plots) and the page is
+  // painted, the time from its change.
+  async drawView() {
+    const v = this.viewNext;
+    if (!v || this.viewBusy) return;
+    this.viewNext = null;
+    this.viewBusy = true;
+    try {
+      this.view(v.r);
+      await this.viewer.finished();
+      await painted();
+      this.viewed = v.n;
+      this.viewLatency = performance.now() - v.started;
+    } finally {
+      this.viewBusy = false;
+    }
+    if (this.viewNext) this.drawView();
   }
 
   scope(name, label) {
@@ -219,7 +250,6 @@ export class SimulatePage {
     if (s.max_speed) lines.push(`max speed    ${s.max_speed.v.toFixed(9)} m/s (${(s.max_speed.v * 3.6).toFixed(4)} km/h) at t = ${s.max_speed.t.toFixed(9)} s`);
     if (failed.length) lines.push("overlay failed: " + failed.join("; "));
     this.endEl.textContent = lines.join("\n");
-    this.view(r);
   }
 
   // The 3D view: the server's player data (the tree's bodies and poses, as simulate --animate), else a sketch.
