@@ -61,8 +61,6 @@ pub struct Search<'e, Ev: ?Sized, const N: usize> {
     events: &'e Ev,
     n: usize,
     forms: [Option<LinearForm<N>>; MAX_EVENTS],
-    /// `(|a|, |b|)` of each form, for [`quick_bound`].
-    abs: [(State<N>, State<N>); MAX_EVENTS],
 }
 
 /// Whether a root with g of sign `before` just ahead of it counts for `dir`.
@@ -98,20 +96,19 @@ fn abs_sums<const N: usize, const D: usize>(coef: &[State<N>; D]) -> (State<N>, 
 }
 
 /// An upper bound on the step polynomial's [`Poly::variation_bound`] from the
-/// triangle inequality, `h·|a|·Σ|Y_j| + |b|·Σ(j+1)|Y_j| + |t-terms|`, four dot products
+/// triangle inequality, `h·|a|·Σ|Y_j| + |b|·Σ(j+1)|Y_j| + |t-terms|`, two dot products
 /// where the polynomial costs 2·D. Widened by 1e-12 so that rounding cannot put it
 /// under the exact bound: a step it skips, the exact test skips too, so the roots and
 /// the runs are the same as without it.
 #[inline]
 fn quick_bound<const N: usize, const S: usize, const D: usize>(
-    a: &State<N>,
-    b: &State<N>,
+    form: &LinearForm<N>,
     sums: &(State<N>, State<N>),
-    c: &[f64; 3],
     dense: &Dense<'_, N, S, D>,
 ) -> f64 {
     let h = dense.h();
-    let tp = time_poly(c, dense.t0, h);
+    let tp = time_poly(&form.c, dense.t0, h);
+    let (a, b) = (form.a.abs(), form.b.abs());
     (h * a.dot(&sums.0) + b.dot(&sums.1) + tp[1].abs() + tp[2].abs()) * (1.0 + 1e-12)
 }
 
@@ -130,7 +127,6 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
             events,
             n,
             forms: [None; MAX_EVENTS],
-            abs: [(State::zeros(), State::zeros()); MAX_EVENTS],
         }
     }
 
@@ -139,9 +135,6 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
         let mid = 0.5 * (t_start + t_end);
         for i in 0..self.n {
             self.forms[i] = self.events.linear(i, mid);
-            if let Some(f) = &self.forms[i] {
-                self.abs[i] = (f.a.abs(), f.b.abs());
-            }
         }
     }
 
@@ -166,8 +159,7 @@ impl<'e, Ev: Events<N> + ?Sized, const N: usize> Search<'e, Ev, N> {
                     let coef = coef.get_or_insert_with(|| dense.coefficients());
                     if !ends_cross {
                         let sums = sums.get_or_insert_with(|| abs_sums(coef));
-                        let (a, b) = &self.abs[i];
-                        if g_old[i].abs() > quick_bound(a, b, sums, &form.c, dense) {
+                        if g_old[i].abs() > quick_bound(form, sums, dense) {
                             continue;
                         }
                     }
@@ -336,8 +328,7 @@ mod tests {
             let exact = super::Search::<dyn Events<4>, 4>::step_poly(&form, &dense, &coef, 1.0)
                 .variation_bound();
             let sums = super::abs_sums(&coef);
-            let (a, b) = (form.a.abs(), form.b.abs());
-            let quick = super::quick_bound(&a, &b, &sums, &form.c, &dense);
+            let quick = super::quick_bound(&form, &sums, &dense);
             assert!(quick >= exact, "trial {trial}: {quick} < {exact}");
             if same_sign {
                 assert!(
