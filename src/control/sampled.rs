@@ -181,21 +181,21 @@ pub struct Hold<'a> {
 }
 
 impl<'a> Hold<'a> {
+    /// A controller at the start: nothing sampled, nothing in flight.
     pub fn new(law: Law<'a>, roles: Roles, sampling: Sampling) -> Self {
-        Hold {
-            law,
-            roles,
-            sampling,
-            held: Cell::new(Held::default()),
-            queue: RefCell::new(Queue {
-                next: 0,
-                primed: false,
-                noise: Noise::new(sampling.sensor),
-                pending: [(0.0, Held::default()); MAX_PENDING],
-                head: 0,
-                len: 0,
-            }),
-        }
+        let queue = Queue {
+            next: 0,
+            primed: false,
+            noise: Noise::new(sampling.sensor),
+            pending: [(0.0, Held::default()); MAX_PENDING],
+            head: 0,
+            len: 0,
+        };
+        let fresh = Carry {
+            held: Held::default(),
+            queue,
+        };
+        Hold::resume(law, roles, sampling, fresh)
     }
 
     /// A controller that goes on from `carry`, the end of a solve whose end time is this
